@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.25)
+project(nmkit VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(NMKIT_BUILD_TESTS "Build the test suite" ON)
+option(NMKIT_BUILD_BENCH "Build the benchmarks" ON)
+
+add_compile_options(-Wall -Wextra)
+
+include(cmake/Dependencies.cmake)
+
+# Where the real test data lives (../shared/data beside the checkout); tests skip cases when absent.
+set(NMKIT_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Shared test data folder")
+set(NMKIT_EFFECTS_DIR "${CMAKE_SOURCE_DIR}/effects")
+
+add_subdirectory(framework)
+add_subdirectory(tools)
+add_subdirectory(demos)
+if(NMKIT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(NMKIT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,8 @@
+find_package(benchmark REQUIRED)
+file(GLOB NMKIT_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src ${NMKIT_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE nmkit_framework benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE NMKIT_SHARED_DATA="${NMKIT_SHARED_DATA}")
+endforeach()

@@ -1,0 +1,82 @@
+#include "io/image.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+#include <OpenImageIO/imageio.h>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/path_util.h"
+
+// The only file that includes OpenImageIO: it bundles its own copy of fmt, which must not meet ours.
+
+namespace nm {
+
+PixelFormat defaultFormatFor(const std::filesystem::path& path) {
+    return lowerExtension(path) == ".exr" ? PixelFormat::Float32 : PixelFormat::UInt8;
+}
+
+unsigned quantize(float v, PixelFormat format) {
+    const float scale = format == PixelFormat::UInt16 ? 65535.0f : 255.0f;
+    if (!(v > 0.0f)) return 0;  // also maps NaN to 0
+    if (v >= 1.0f) return static_cast<unsigned>(scale);
+    return static_cast<unsigned>(std::lround(v * scale));
+}
+
+Image readImage(const std::filesystem::path& path) {
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);  // STACK.md pitfall 2
+    auto in = OIIO::ImageInput::open(path.string(), &config);
+    if (!in) fail(path, "cannot read the image: " + OIIO::geterror());
+    const OIIO::ImageSpec& spec = in->spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
+        fail(path, "the image has an invalid size " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" +
+                        std::to_string(spec.nchannels));
+    Image image(spec.width, spec.height, spec.nchannels);
+    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data()))
+        fail(path, "cannot decode the image: " + in->geterror());
+    in->close();
+    for (float v : image.pixels)
+        if (!std::isfinite(v)) fail(path, "the image holds a NaN or infinite value");
+    return image;
+}
+
+void writeImage(const std::filesystem::path& path, const Image& image, PixelFormat format) {
+    if (image.width <= 0 || image.height <= 0 || image.channels <= 0 ||
+        image.pixels.size() != static_cast<std::size_t>(image.width) * image.height * image.channels)
+        fail(path, "refusing to write an image with an inconsistent size");
+    const std::string ext = lowerExtension(path);
+    if (format == PixelFormat::UInt16 && (ext == ".tga" || ext == ".jpg" || ext == ".jpeg"))
+        fail(path, "this file format cannot store 16-bit pixels; use .png or .exr");
+
+    writeAtomically(path, [&](const std::filesystem::path& tmp) {
+        auto out = OIIO::ImageOutput::create(tmp.string());
+        if (!out) fail(path, "no image writer for this file extension: " + OIIO::geterror());
+        OIIO::TypeDesc type = format == PixelFormat::UInt8    ? OIIO::TypeDesc::UINT8
+                              : format == PixelFormat::UInt16 ? OIIO::TypeDesc::UINT16
+                                                              : OIIO::TypeDesc::FLOAT;
+        OIIO::ImageSpec spec(image.width, image.height, image.channels, type);
+        spec.attribute("oiio:UnassociatedAlpha", 1);
+        if (ext == ".exr") spec.attribute("compression", "zip");
+        if (!out->open(tmp.string(), spec)) fail(path, "cannot open the image for writing: " + out->geterror());
+        bool ok;
+        if (format == PixelFormat::Float32) {
+            ok = out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data());
+        } else if (format == PixelFormat::UInt16) {
+            std::vector<std::uint16_t> q(image.pixels.size());
+            for (std::size_t i = 0; i < q.size(); ++i) q[i] = static_cast<std::uint16_t>(quantize(image.pixels[i], format));
+            ok = out->write_image(OIIO::TypeDesc::UINT16, q.data());
+        } else {
+            std::vector<std::uint8_t> q(image.pixels.size());
+            for (std::size_t i = 0; i < q.size(); ++i) q[i] = static_cast<std::uint8_t>(quantize(image.pixels[i], format));
+            ok = out->write_image(OIIO::TypeDesc::UINT8, q.data());
+        }
+        if (!ok) fail(path, "cannot write the image: " + out->geterror());
+        if (!out->close()) fail(path, "cannot finish the image: " + out->geterror());
+    });
+}
+
+}  // namespace nm

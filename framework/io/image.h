@@ -1,0 +1,44 @@
+#pragma once
+// The one image I/O layer (OpenImageIO underneath). Pixels are float, row 0 is the top row,
+// channels interleaved. 8- and 16-bit files map to [0,1].
+#include <filesystem>
+#include <vector>
+
+namespace nm {
+
+struct Image {
+    int width = 0;
+    int height = 0;
+    int channels = 0;
+    std::vector<float> pixels;
+
+    Image() = default;
+    Image(int w, int h, int c, float fill = 0.0f)
+        : width(w), height(h), channels(c), pixels(static_cast<std::size_t>(w) * h * c, fill) {}
+
+    float* at(int x, int y) { return pixels.data() + (static_cast<std::size_t>(y) * width + x) * channels; }
+    const float* at(int x, int y) const {
+        return pixels.data() + (static_cast<std::size_t>(y) * width + x) * channels;
+    }
+    bool empty() const { return pixels.empty(); }
+};
+
+enum class PixelFormat { UInt8, UInt16, Float32 };
+
+// The storage a file name implies: .exr -> Float32, everything else -> UInt8.
+PixelFormat defaultFormatFor(const std::filesystem::path& path);
+
+Image readImage(const std::filesystem::path& path);
+
+// Quantises to `format` by rounding to nearest (values clamped to [0,1] for integer formats) and
+// writes atomically. The file format follows the extension (.png, .tga, .exr, ...). Alpha is written
+// unassociated. Throws nm::Error when the format cannot hold the pixel format (TGA is 8-bit only).
+void writeImage(const std::filesystem::path& path, const Image& image, PixelFormat format);
+inline void writeImage(const std::filesystem::path& path, const Image& image) {
+    writeImage(path, image, defaultFormatFor(path));
+}
+
+// The integer value an 8- or 16-bit file stores for v, exactly as writeImage does it.
+unsigned quantize(float v, PixelFormat format);
+
+}  // namespace nm

@@ -1,0 +1,23 @@
+#include "io/mesh_io.h"
+
+#include <algorithm>
+
+#include "core/error.h"
+#include "core/path_util.h"
+#include "io/nmf.h"
+
+namespace nm {
+
+Mesh readMesh(const std::filesystem::path& path) {
+    const std::string ext = lowerExtension(path);
+    if (ext == ".nmf") return readNmf(path);
+    fail(path, "unknown mesh format '" + ext + "' (expected .nmf)");
+}
+
+void writeMesh(const std::filesystem::path& path, const Mesh& mesh) {
+    const std::string ext = lowerExtension(path);
+    if (ext == ".nmf") return writeNmf(path, mesh);
+    fail(path, "unknown mesh format '" + ext + "' (expected .nmf)");
+}
+
+}  // namespace nm

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Installs nmkit's build and test dependencies from Debian 12 packages.
+# Idempotent: does nothing when every package is already present.
+set -euo pipefail
+packages=(
+  build-essential cmake ninja-build pkg-config
+  libosmesa6-dev libgl-dev libglfw3-dev libglm-dev libfmt-dev libopenimageio-dev openimageio-tools libtinygltf-dev
+  libembree-dev libmeshoptimizer-dev libtbb-dev libgtest-dev libbenchmark-dev
+  xvfb xdotool imagemagick
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+echo "installing: ${missing[*]}"
+sudo_cmd=()
+[ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,11 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB NMKIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+add_executable(nmkit_tests ${NMKIT_TEST_SOURCES})
+target_include_directories(nmkit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(nmkit_tests PRIVATE nmkit_framework GTest::gtest_main)
+target_compile_definitions(nmkit_tests PRIVATE
+  NMKIT_SHARED_DATA="${NMKIT_SHARED_DATA}"
+  NMKIT_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden"
+  NMKIT_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+gtest_discover_tests(nmkit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
