@@ -1,0 +1,141 @@
+#include <cmath>
+#include <fstream>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "core/args.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/mesh.h"
+#include "io/image.h"
+#include "support/test_data.h"
+
+namespace {
+
+nm::Mesh triangle() {
+    nm::Mesh m;
+    m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    m.indices = {0, 1, 2};
+    return m;
+}
+
+std::string validationError(const nm::Mesh& m) {
+    try {
+        nm::validate(m, "mesh.obj");
+    } catch (const nm::Error& e) {
+        return e.what();
+    }
+    return "";
+}
+
+}  // namespace
+
+TEST(MeshValidation, AcceptsAGoodTriangle) { EXPECT_EQ(validationError(triangle()), ""); }
+
+TEST(MeshValidation, RejectsEachClassOfBadMesh) {
+    nm::Mesh empty;
+    EXPECT_NE(validationError(empty).find("no triangles"), std::string::npos);
+
+    nm::Mesh badIndex = triangle();
+    badIndex.indices[2] = 7;
+    EXPECT_NE(validationError(badIndex).find("refers to vertex 7"), std::string::npos);
+
+    nm::Mesh nan = triangle();
+    nan.positions[1].y = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_NE(validationError(nan).find("position of vertex 1"), std::string::npos);
+
+    nm::Mesh inf = triangle();
+    inf.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, std::numeric_limits<float>::infinity()}};
+    EXPECT_NE(validationError(inf).find("normal of vertex 2"), std::string::npos);
+
+    nm::Mesh shortUvs = triangle();
+    shortUvs.uvs = {{0, 0}};
+    EXPECT_NE(validationError(shortUvs).find("uvs: 1 entries for 3 vertices"), std::string::npos);
+    EXPECT_EQ(validationError(shortUvs).rfind("mesh.obj: ", 0), 0u) << "the message starts with the source";
+}
+
+TEST(AtomicFile, FailedWriteLeavesNoFile) {
+    auto dir = nm::test::scratchDir();
+    auto target = dir / "out.bin";
+    EXPECT_THROW(nm::writeAtomically(target,
+                                     [](const std::filesystem::path& tmp) {
+                                         std::ofstream(tmp) << "partial";
+                                         throw nm::Error("disk on fire");
+                                     }),
+                 nm::Error);
+    EXPECT_TRUE(std::filesystem::is_empty(dir)) << "neither the target nor the temporary file may remain";
+}
+
+TEST(AtomicFile, SuccessfulWriteReplacesTarget) {
+    auto target = nm::test::scratchDir() / "out.txt";
+    std::ofstream(target) << "old";
+    nm::writeAtomically(target, [](const std::filesystem::path& tmp) { std::ofstream(tmp) << "new"; });
+    std::ifstream in(target);
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    EXPECT_EQ(text, "new");
+}
+
+TEST(Image, RoundTripsExactlyPerFormat) {
+    auto dir = nm::test::scratchDir();
+    nm::Image image(5, 3, 4);
+    for (std::size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = float(i % 17) / 16.0f;
+    image.at(4, 2)[3] = 0.0f;  // zero alpha must not zero the colour (unassociated alpha)
+    image.at(4, 2)[0] = 1.0f;
+    for (auto [name, format] : {std::pair{"a.png", nm::PixelFormat::UInt8}, {"b.png", nm::PixelFormat::UInt16},
+                                {"c.tga", nm::PixelFormat::UInt8}, {"d.exr", nm::PixelFormat::Float32}}) {
+        nm::writeImage(dir / name, image, format);
+        nm::Image back = nm::readImage(dir / name);
+        ASSERT_EQ(back.width, 5);
+        ASSERT_EQ(back.height, 3);
+        ASSERT_EQ(back.channels, 4);
+        for (std::size_t i = 0; i < image.pixels.size(); ++i) {
+            if (format == nm::PixelFormat::Float32)
+                ASSERT_EQ(back.pixels[i], image.pixels[i]) << name << " value " << i;
+            else  // the stored integers must come back exactly
+                ASSERT_EQ(nm::quantize(back.pixels[i], format), nm::quantize(image.pixels[i], format))
+                    << name << " value " << i;
+        }
+    }
+}
+
+TEST(Image, QuantizeRoundsToNearestAndClamps) {
+    EXPECT_EQ(nm::quantize(0.5f, nm::PixelFormat::UInt8), 128u);
+    EXPECT_EQ(nm::quantize(127.4f / 255.0f, nm::PixelFormat::UInt8), 127u);
+    EXPECT_EQ(nm::quantize(-1.0f, nm::PixelFormat::UInt8), 0u);
+    EXPECT_EQ(nm::quantize(2.0f, nm::PixelFormat::UInt16), 65535u);
+    EXPECT_EQ(nm::quantize(std::numeric_limits<float>::quiet_NaN(), nm::PixelFormat::UInt8), 0u);
+}
+
+TEST(Image, SixteenBitTgaIsRefusedAndMissingFileNamed) {
+    auto dir = nm::test::scratchDir();
+    EXPECT_THROW(nm::writeImage(dir / "x.tga", nm::Image(2, 2, 3), nm::PixelFormat::UInt16), nm::Error);
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.tga"));
+    try {
+        nm::readImage(dir / "missing.png");
+        FAIL();
+    } catch (const nm::Error& e) {
+        EXPECT_NE(std::string(e.what()).find("missing.png"), std::string::npos);
+    }
+}
+
+TEST(Args, ParsesOptionsFlagsAndPositionals) {
+    std::string in, out;
+    int width = 0, height = 0;
+    bool quiet = false;
+    nm::ArgParser p("nmkit x", "test");
+    p.positional("IN", "input", &in).option("--size", "WxH", "size", [&](const std::string& v) {
+        nm::parseSize("--size", v, width, height);
+    });
+    p.flag("--quiet", "quiet", &quiet).option("-o", "OUT", "output", [&](const std::string& v) { out = v; });
+    const char* argv[] = {"x", "mesh.nmf", "--size=640x480", "--quiet"};
+    EXPECT_TRUE(p.parse(4, const_cast<char**>(argv)));
+    EXPECT_EQ(in, "mesh.nmf");
+    EXPECT_EQ(width, 640);
+    EXPECT_EQ(height, 480);
+    EXPECT_TRUE(quiet);
+    const char* bad[] = {"x", "mesh.nmf", "--size", "640by480"};
+    EXPECT_THROW(p.parse(4, const_cast<char**>(bad)), nm::Error);
+    const char* unknown[] = {"x", "--frobnicate"};
+    EXPECT_THROW(p.parse(2, const_cast<char**>(unknown)), nm::Error);
+}
