@@ -1,0 +1,69 @@
+#pragma once
+// A GL context the renderer draws into, without knowing whether it is an offscreen OSMesa buffer
+// or a GLFW window. No GL headers here: the function table is only forward-declared.
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "io/image.h"
+
+namespace nm::gl {
+
+struct Functions;
+
+class Context {
+public:
+    virtual ~Context();
+    Context(const Context&) = delete;
+    Context& operator=(const Context&) = delete;
+
+    virtual void makeCurrent() = 0;
+    // Size of the default framebuffer in pixels.
+    virtual int width() const = 0;
+    virtual int height() const = 0;
+    // Shows the finished frame (window) or waits for it (offscreen).
+    virtual void present() = 0;
+
+    // The entry points of this context (valid while it is current).
+    const Functions& gl() const { return *functions_; }
+    // e.g. "4.5 (Core Profile) Mesa 22.3.6, llvmpipe (LLVM 15.0.6, 256 bits)"
+    std::string description() const;
+
+    // The default framebuffer's colour as RGBA floats in [0,1], row 0 = top row.
+    Image readback() const;
+
+protected:
+    Context();
+    // Loads the table and checks the version (>= 3.3 core); call with the context current.
+    void initFunctions(void* (*getProcAddress)(const char*), const std::string& contextName);
+
+private:
+    std::unique_ptr<Functions> functions_;
+};
+
+// OSMesa (llvmpipe) core-profile context rendering into its own RGBA buffer with a 24-bit depth
+// buffer. Needs no display. Throws nm::Error when no context >= 3.3 can be made.
+std::unique_ptr<Context> createOffscreenContext(int width, int height);
+
+// A GLFW window with a core-profile context. Input arrives through callbacks during pollEvents().
+class Window : public Context {
+public:
+    struct Callbacks {
+        std::function<void(int key)> onKey;                       // GLFW key code (ASCII for letters/digits)
+        std::function<void(double dx, double dy)> onDrag;         // pointer motion with the left button held
+        std::function<void(double offset)> onScroll;              // wheel
+        std::function<void(int width, int height)> onResize;      // framebuffer size in pixels
+    };
+    static constexpr int KeyEscape = 256;  // GLFW_KEY_ESCAPE
+
+    virtual void setCallbacks(Callbacks callbacks) = 0;
+    virtual void pollEvents() = 0;
+    virtual bool shouldClose() const = 0;
+    virtual void requestClose() = 0;
+    virtual void setTitle(const std::string& title) = 0;
+};
+
+// Throws nm::Error when there is no display or no suitable context.
+std::unique_ptr<Window> createWindow(int width, int height, const std::string& title);
+
+}  // namespace nm::gl

@@ -1,0 +1,101 @@
+// GLFW window context. GLFW loads libGL itself; we never link it (STACK.md pitfall 3).
+#include "gl/functions.h"
+
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "gl/context.h"
+
+namespace nm::gl {
+namespace {
+
+void* glfwProcAddress(const char* name) { return reinterpret_cast<void*>(glfwGetProcAddress(name)); }
+
+class GlfwWindow final : public Window {
+public:
+    GlfwWindow(int width, int height, const std::string& title) {
+        glfwSetErrorCallback([](int, const char* description) { lastError() = description; });
+        if (!glfwInit()) throw Error("window: GLFW could not initialise (no display?): " + lastError());
+        glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+        glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+        glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+        glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+        glfwWindowHint(GLFW_DEPTH_BITS, 24);
+        window_ = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
+        if (!window_) {
+            glfwTerminate();
+            throw Error("window: could not create a GL 3.3 core window: " + lastError());
+        }
+        glfwSetWindowUserPointer(window_, this);
+        makeCurrent();
+        glfwSwapInterval(1);
+        initFunctions(glfwProcAddress, "window (GLFW)");
+        glfwSetKeyCallback(window_, [](GLFWwindow* w, int key, int, int action, int) {
+            auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
+            if (action == GLFW_PRESS && self->callbacks_.onKey) self->callbacks_.onKey(key);
+        });
+        glfwSetCursorPosCallback(window_, [](GLFWwindow* w, double x, double y) {
+            auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
+            if (glfwGetMouseButton(w, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS && self->havePointer_ &&
+                self->callbacks_.onDrag)
+                self->callbacks_.onDrag(x - self->lastX_, y - self->lastY_);
+            self->lastX_ = x;
+            self->lastY_ = y;
+            self->havePointer_ = true;
+        });
+        glfwSetScrollCallback(window_, [](GLFWwindow* w, double, double dy) {
+            auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
+            if (self->callbacks_.onScroll) self->callbacks_.onScroll(dy);
+        });
+        glfwSetFramebufferSizeCallback(window_, [](GLFWwindow* w, int fw, int fh) {
+            auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
+            if (self->callbacks_.onResize) self->callbacks_.onResize(fw, fh);
+        });
+    }
+    ~GlfwWindow() override {
+        glfwDestroyWindow(window_);
+        glfwTerminate();
+    }
+
+    void makeCurrent() override { glfwMakeContextCurrent(window_); }
+    int width() const override {
+        int w = 0, h = 0;
+        glfwGetFramebufferSize(window_, &w, &h);
+        return w;
+    }
+    int height() const override {
+        int w = 0, h = 0;
+        glfwGetFramebufferSize(window_, &w, &h);
+        return h;
+    }
+    void present() override { glfwSwapBuffers(window_); }
+
+    void setCallbacks(Callbacks callbacks) override { callbacks_ = std::move(callbacks); }
+    void pollEvents() override { glfwPollEvents(); }
+    bool shouldClose() const override { return glfwWindowShouldClose(window_); }
+    void requestClose() override { glfwSetWindowShouldClose(window_, GLFW_TRUE); }
+    void setTitle(const std::string& title) override { glfwSetWindowTitle(window_, title.c_str()); }
+
+private:
+    static std::string& lastError() {
+        static std::string message;
+        return message;
+    }
+    GLFWwindow* window_ = nullptr;
+    Callbacks callbacks_;
+    double lastX_ = 0, lastY_ = 0;
+    bool havePointer_ = false;
+};
+
+}  // namespace
+
+static_assert(Window::KeyEscape == GLFW_KEY_ESCAPE);
+
+std::unique_ptr<Window> createWindow(int width, int height, const std::string& title) {
+    return std::make_unique<GlfwWindow>(width, height, title);
+}
+
+}  // namespace nm::gl

@@ -1,0 +1,281 @@
+#include "render/effect.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+
+namespace nm::render {
+
+namespace {
+
+struct AttributeInfo {
+    Attribute attribute;
+    const char* name;
+    const char* glsl;
+};
+constexpr AttributeInfo kAttributes[kAttributeCount] = {
+    {Attribute::Position, "position", "aPosition"}, {Attribute::Normal, "normal", "aNormal"},
+    {Attribute::Uv, "uv", "aUv"},                   {Attribute::Tangent, "tangent", "aTangent"},
+    {Attribute::Binormal, "binormal", "aBinormal"},
+};
+
+std::vector<std::string> splitWords(const std::string& line) {
+    std::istringstream in(line);
+    std::vector<std::string> words;
+    for (std::string w; in >> w;) words.push_back(w);
+    return words;
+}
+
+std::string readText(const std::filesystem::path& file) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) fail(file, "cannot open file");
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+bool active(const std::string& condition, const std::set<std::string>& features) {
+    return condition.empty() || features.count(condition) > 0;
+}
+
+}  // namespace
+
+int attributeLocation(Attribute a) { return static_cast<int>(a); }
+const char* attributeGlslName(Attribute a) { return kAttributes[static_cast<int>(a)].glsl; }
+const char* attributeName(Attribute a) { return kAttributes[static_cast<int>(a)].name; }
+
+EffectDescription parseEffect(const std::filesystem::path& file) {
+    std::ifstream in(file);
+    if (!in) fail(file, "cannot open effect file");
+    EffectDescription effect;
+    effect.file = file;
+    const auto dir = file.parent_path();
+    std::string raw;
+    std::size_t lineNo = 0;
+    auto knownFeature = [&](const std::string& name) {
+        return std::any_of(effect.features.begin(), effect.features.end(),
+                           [&](const auto& f) { return f.name == name; });
+    };
+    while (std::getline(in, raw)) {
+        ++lineNo;
+        if (auto hash = raw.find('#'); hash != std::string::npos) raw.erase(hash);
+        auto words = splitWords(raw);
+        if (words.empty()) continue;
+        const std::string& key = words[0];
+        // Optional trailing "if FEATURE".
+        std::string condition;
+        if (words.size() >= 3 && words[words.size() - 2] == "if" && key != "summary") {
+            condition = words.back();
+            if (!knownFeature(condition))
+                failAtLine(file, lineNo, fmt::format("'if {}': no such feature declared above", condition));
+            words.resize(words.size() - 2);
+        }
+        auto expectArgs = [&](std::size_t n, const char* usage) {
+            if (words.size() != n + 1) failAtLine(file, lineNo, fmt::format("expected '{}'", usage));
+        };
+        if (key == "effect") {
+            expectArgs(1, "effect NAME");
+            effect.name = words[1];
+        } else if (key == "summary") {
+            auto pos = raw.find("summary") + 7;
+            effect.summary = raw.substr(raw.find_first_not_of(" \t", pos) == std::string::npos
+                                            ? raw.size()
+                                            : raw.find_first_not_of(" \t", pos));
+            while (!effect.summary.empty() && std::isspace(static_cast<unsigned char>(effect.summary.back())))
+                effect.summary.pop_back();
+        } else if (key == "glsl") {
+            expectArgs(1, "glsl VERSION");
+            try {
+                effect.glslVersion = std::stoi(words[1]);
+            } catch (const std::exception&) {
+                failAtLine(file, lineNo, "expected a GLSL version number such as 330");
+            }
+            if (effect.glslVersion < 330) failAtLine(file, lineNo, "GLSL version must be 330 or newer");
+        } else if (key == "stage") {
+            if (words.size() < 3) failAtLine(file, lineNo, "expected 'stage vertex|fragment FILE [FILE...]'");
+            EffectDescription::Source source;
+            if (words[1] == "vertex") source.stage = Stage::Vertex;
+            else if (words[1] == "fragment") source.stage = Stage::Fragment;
+            else failAtLine(file, lineNo, fmt::format("unknown stage '{}' (expected vertex or fragment)", words[1]));
+            for (std::size_t i = 2; i < words.size(); ++i) {
+                auto path = dir / words[i];
+                if (!std::filesystem::exists(path))
+                    failAtLine(file, lineNo, fmt::format("stage source '{}' not found", path.string()));
+                source.files.push_back(path);
+            }
+            source.line = lineNo;
+            effect.stages.push_back(std::move(source));
+        } else if (key == "feature") {
+            expectArgs(2, "feature NAME on|off");
+            if (words[2] != "on" && words[2] != "off") failAtLine(file, lineNo, "expected 'on' or 'off'");
+            if (!std::regex_match(words[1], std::regex("[A-Z_][A-Z0-9_]*")))
+                failAtLine(file, lineNo, "feature names are upper-case identifiers (they become #defines)");
+            effect.features.push_back({words[1], words[2] == "on"});
+        } else if (key == "attribute") {
+            expectArgs(1, "attribute position|normal|uv|tangent|binormal [if FEATURE]");
+            auto it = std::find_if(std::begin(kAttributes), std::end(kAttributes),
+                                   [&](const AttributeInfo& a) { return words[1] == a.name; });
+            if (it == std::end(kAttributes))
+                failAtLine(file, lineNo,
+                           fmt::format("unknown attribute '{}' (expected position, normal, uv, tangent or binormal)",
+                                       words[1]));
+            effect.attributes.push_back({it->attribute, condition});
+        } else if (key == "texture") {
+            expectArgs(2, "texture UNIFORM ROLE [if FEATURE]");
+            effect.textures.push_back({words[1], words[2], condition});
+        } else if (key == "parameter") {
+            if (words.size() < 4) failAtLine(file, lineNo, "expected 'parameter UNIFORM TYPE DEFAULT...'");
+            static const std::map<std::string, int> types = {{"float", 1}, {"vec2", 2}, {"vec3", 3}, {"vec4", 4}};
+            auto type = types.find(words[2]);
+            if (type == types.end())
+                failAtLine(file, lineNo, fmt::format("unknown parameter type '{}' (expected float, vec2, vec3 or vec4)",
+                                                     words[2]));
+            if (words.size() != 3 + static_cast<std::size_t>(type->second))
+                failAtLine(file, lineNo, fmt::format("a {} parameter needs {} default values", words[2], type->second));
+            EffectDescription::Parameter p{words[1], type->second, {}, condition};
+            for (std::size_t i = 3; i < words.size(); ++i) {
+                try {
+                    std::size_t used = 0;
+                    p.defaults.push_back(std::stof(words[i], &used));
+                    if (used != words[i].size()) throw std::invalid_argument("trailing");
+                } catch (const std::exception&) {
+                    failAtLine(file, lineNo, fmt::format("'{}' is not a number", words[i]));
+                }
+            }
+            effect.parameters.push_back(std::move(p));
+        } else {
+            failAtLine(file, lineNo,
+                       fmt::format("unknown keyword '{}' (expected effect, summary, glsl, stage, feature, attribute, "
+                                   "texture or parameter)",
+                                   key));
+        }
+    }
+    if (effect.name.empty()) fail(file, "missing 'effect NAME' line");
+    auto hasStage = [&](Stage s) {
+        return std::any_of(effect.stages.begin(), effect.stages.end(), [&](const auto& src) { return src.stage == s; });
+    };
+    if (!hasStage(Stage::Vertex) || !hasStage(Stage::Fragment))
+        fail(file, "an effect needs one 'stage vertex' and one 'stage fragment' line");
+    if (effect.attributes.empty() || effect.attributes.front().attribute != Attribute::Position)
+        fail(file, "the first attribute must be 'attribute position'");
+    return effect;
+}
+
+std::set<std::string> EffectDescription::resolveFeatures(const std::set<std::string>* requested) const {
+    std::set<std::string> result;
+    if (!requested) {
+        for (const Feature& f : features)
+            if (f.enabledByDefault) result.insert(f.name);
+        return result;
+    }
+    for (const std::string& name : *requested) {
+        if (std::none_of(features.begin(), features.end(), [&](const Feature& f) { return f.name == name; }))
+            fail(file, fmt::format("effect '{}' has no feature '{}'", this->name, name));
+        result.insert(name);
+    }
+    return result;
+}
+
+std::vector<Attribute> EffectDescription::attributesFor(const std::set<std::string>& on) const {
+    std::vector<Attribute> result;
+    for (const AttributeUse& a : attributes)
+        if (active(a.condition, on) && std::find(result.begin(), result.end(), a.attribute) == result.end())
+            result.push_back(a.attribute);
+    return result;
+}
+
+std::vector<EffectDescription::TextureUse> EffectDescription::texturesFor(const std::set<std::string>& on) const {
+    std::vector<TextureUse> result;
+    for (const TextureUse& t : textures)
+        if (active(t.condition, on)) result.push_back(t);
+    return result;
+}
+
+std::vector<EffectDescription::Parameter> EffectDescription::parametersFor(const std::set<std::string>& on) const {
+    std::vector<Parameter> result;
+    for (const Parameter& p : parameters)
+        if (active(p.condition, on)) result.push_back(p);
+    return result;
+}
+
+std::filesystem::path defaultEffectsDir() {
+    if (const char* env = std::getenv("NMKIT_EFFECTS_DIR"); env && *env) return env;
+    return NMKIT_EFFECTS_DIR;
+}
+
+std::vector<std::string> availableEffects(const std::filesystem::path& dir) {
+    std::vector<std::string> names;
+    std::error_code ec;
+    for (const auto& entry : std::filesystem::directory_iterator(dir, ec))
+        if (entry.path().extension() == ".effect") names.push_back(entry.path().stem().string());
+    std::sort(names.begin(), names.end());
+    return names;
+}
+
+EffectDescription loadEffect(const std::filesystem::path& dir, const std::string& name) {
+    const auto file = dir / (name + ".effect");
+    if (name.empty() || name.find('/') != std::string::npos || !std::filesystem::exists(file)) {
+        auto names = availableEffects(dir);
+        throw Error(fmt::format("unknown effect '{}' (no {}; available: {})", name, file.string(),
+                                names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", "))));
+    }
+    return parseEffect(file);
+}
+
+StageSource assembleStage(const EffectDescription& effect, const EffectDescription::Source& source,
+                          const std::set<std::string>& features) {
+    StageSource out;
+    out.stage = source.stage;
+    std::string prelude = fmt::format("#version {} core\n#define NMKIT_{}_STAGE 1\n", effect.glslVersion,
+                                      source.stage == Stage::Vertex ? "VERTEX" : "FRAGMENT");
+    for (const std::string& f : features) prelude += fmt::format("#define {} 1\n", f);
+    out.preludeLines = static_cast<std::size_t>(std::count(prelude.begin(), prelude.end(), '\n'));
+    out.text = prelude;
+    std::size_t line = out.preludeLines + 1;
+    for (const auto& file : source.files) {
+        std::string text = readText(file);
+        if (text.find("#version") != std::string::npos)
+            fail(file, "stage sources must not contain #version (the effect's prelude supplies it)");
+        if (!text.empty() && text.back() != '\n') text += '\n';
+        const auto count = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
+        out.segments.push_back({line, count, file});
+        out.text += text;
+        line += count;
+    }
+    return out;
+}
+
+std::string StageSource::locate(std::size_t compiledLine) const {
+    for (const Segment& s : segments)
+        if (compiledLine >= s.firstLine && compiledLine < s.firstLine + s.lineCount)
+            return fmt::format("{}:{}", s.file.string(), compiledLine - s.firstLine + 1);
+    if (compiledLine <= preludeLines) return fmt::format("prelude line {}", compiledLine);
+    // Errors at end of input point one past the last line.
+    if (!segments.empty())
+        return fmt::format("{}:{}", segments.back().file.string(), segments.back().lineCount);
+    return fmt::format("line {}", compiledLine);
+}
+
+std::string StageSource::mapLog(const std::string& log) const {
+    static const std::regex mesa(R"(^\s*\d+:(\d+)\(\d+\):\s*(.*)$)");
+    static const std::regex nvidia(R"(^\s*\d+\((\d+)\)\s*:\s*(.*)$)");
+    std::istringstream in(log);
+    std::string result;
+    for (std::string line; std::getline(in, line);) {
+        std::smatch m;
+        if (line.empty()) continue;
+        if (std::regex_match(line, m, mesa) || std::regex_match(line, m, nvidia))
+            result += fmt::format("{}: {}\n", locate(std::stoul(m[1].str())), m[2].str());
+        else
+            result += line + "\n";
+    }
+    return result;
+}
+
+}  // namespace nm::render

@@ -1,0 +1,108 @@
+#pragma once
+// Effects are data: effects/NAME.effect names the GLSL stage files, the vertex attributes and
+// textures the shaders read, optional features (#defines) and parameters with defaults.
+// A variant = an effect + the set of features switched on; only that variant's inputs exist.
+//
+// File format, one declaration per line ('#' starts a comment):
+//   effect NAME
+//   summary TEXT...
+//   glsl 330                                  GLSL version of the prelude (default 330)
+//   stage vertex|fragment FILE [FILE...]      sources concatenated in order (shared code first)
+//   feature NAME on|off                       a #define the variant may switch (default given)
+//   attribute position|normal|uv|tangent|binormal [if FEATURE]
+//   texture UNIFORM ROLE [if FEATURE]         ROLE: which material image feeds the sampler, e.g. normal-map
+//   parameter UNIFORM float|vec2|vec3|vec4 DEFAULT... [if FEATURE]
+// A later pass/technique layer extends this with more keywords; unknown keywords are errors.
+#include <filesystem>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace nm::render {
+
+enum class Attribute { Position, Normal, Uv, Tangent, Binormal };
+inline constexpr int kAttributeCount = 5;
+// The fixed location and GLSL name ("aPosition", ...) of each attribute.
+int attributeLocation(Attribute a);
+const char* attributeGlslName(Attribute a);
+const char* attributeName(Attribute a);  // as written in .effect files
+
+enum class Stage { Vertex, Fragment };
+
+struct EffectDescription {
+    struct Source {
+        Stage stage;
+        std::vector<std::filesystem::path> files;
+        std::size_t line;  // in the .effect file
+    };
+    struct Feature {
+        std::string name;
+        bool enabledByDefault;
+    };
+    struct AttributeUse {
+        Attribute attribute;
+        std::string condition;  // feature name or empty
+    };
+    struct TextureUse {
+        std::string uniform, role, condition;
+    };
+    struct Parameter {
+        std::string uniform;
+        int components;  // 1..4
+        std::vector<float> defaults;
+        std::string condition;
+    };
+
+    std::string name;
+    std::string summary;
+    std::filesystem::path file;  // the .effect file
+    int glslVersion = 330;
+    std::vector<Source> stages;
+    std::vector<Feature> features;
+    std::vector<AttributeUse> attributes;
+    std::vector<TextureUse> textures;
+    std::vector<Parameter> parameters;
+
+    // The features on by default, or those in `requested` (throws naming unknown features).
+    std::set<std::string> resolveFeatures(const std::set<std::string>* requested = nullptr) const;
+    // What a variant reads.
+    std::vector<Attribute> attributesFor(const std::set<std::string>& features) const;
+    std::vector<TextureUse> texturesFor(const std::set<std::string>& features) const;
+    std::vector<Parameter> parametersFor(const std::set<std::string>& features) const;
+};
+
+// Parses an .effect file; errors name file and line.
+EffectDescription parseEffect(const std::filesystem::path& file);
+
+// Where effects live: $NMKIT_EFFECTS_DIR if set, else the source tree's effects/.
+std::filesystem::path defaultEffectsDir();
+// Names of the NAME.effect files in dir, sorted.
+std::vector<std::string> availableEffects(const std::filesystem::path& dir);
+// dir/NAME.effect parsed; an unknown name is an error listing the available effects.
+EffectDescription loadEffect(const std::filesystem::path& dir, const std::string& name);
+
+// One stage's source as compiled: prelude + files, with a map from compiled line numbers back
+// to (file, line). Built without GL so it can be tested.
+struct StageSource {
+    struct Segment {
+        std::size_t firstLine;  // first compiled line (1-based) of this file
+        std::size_t lineCount;
+        std::filesystem::path file;
+    };
+    Stage stage;
+    std::string text;
+    std::size_t preludeLines = 0;
+    std::vector<Segment> segments;
+
+    // "file:line" for a compiled line number (or "prelude line N").
+    std::string locate(std::size_t compiledLine) const;
+    // Rewrites a driver info log (Mesa "0:12(5): error: ...", NVIDIA "0(12) : error ...") so each
+    // message starts with the source file and line.
+    std::string mapLog(const std::string& log) const;
+};
+
+StageSource assembleStage(const EffectDescription& effect, const EffectDescription::Source& source,
+                          const std::set<std::string>& features);
+
+}  // namespace nm::render

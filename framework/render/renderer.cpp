@@ -1,0 +1,364 @@
+#include "render/renderer.h"
+
+#include <algorithm>
+#include <array>
+#include <cstring>
+
+#include <fmt/format.h>
+#include <glm/gtc/type_ptr.hpp>
+
+#include "core/error.h"
+#include "gl/functions.h"
+
+namespace nm::render {
+
+namespace {
+
+const char* stageName(Stage s) { return s == Stage::Vertex ? "vertex" : "fragment"; }
+
+// A linked program for one variant, with the uniform locations it uses.
+struct Program {
+    const gl::Functions* gl = nullptr;
+    GLuint id = 0;
+    EffectDescription effect;
+    std::set<std::string> features;
+    std::vector<Attribute> attributes;
+    std::vector<EffectDescription::TextureUse> textures;
+    std::vector<EffectDescription::Parameter> parameters;
+    GLint uModelViewProjection = -1, uLightDirObject = -1, uEyePosObject = -1;
+
+    ~Program() {
+        if (id) gl->DeleteProgram(id);
+    }
+};
+
+GLuint compileStage(const gl::Functions& gl, const EffectDescription& effect, const EffectDescription::Source& source,
+                    const std::set<std::string>& features) {
+    StageSource assembled = assembleStage(effect, source, features);
+    const GLuint shader = gl.CreateShader(source.stage == Stage::Vertex ? GL_VERTEX_SHADER : GL_FRAGMENT_SHADER);
+    const char* text = assembled.text.c_str();
+    gl.ShaderSource(shader, 1, &text, nullptr);
+    gl.CompileShader(shader);
+    GLint ok = GL_FALSE;
+    gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        GLint length = 0;
+        gl.GetShaderiv(shader, GL_INFO_LOG_LENGTH, &length);
+        std::string log(static_cast<std::size_t>(std::max(length, 1)), '\0');
+        gl.GetShaderInfoLog(shader, length, nullptr, log.data());
+        gl.DeleteShader(shader);
+        log.resize(std::strlen(log.c_str()));
+        failAtLine(effect.file, source.line,
+                   fmt::format("{} stage of effect '{}' does not compile:\n{}", stageName(source.stage), effect.name,
+                               assembled.mapLog(log)));
+    }
+    return shader;
+}
+
+std::unique_ptr<Program> buildProgram(const gl::Functions& gl, const EffectDescription& effect,
+                                      const std::set<std::string>& features) {
+    auto program = std::make_unique<Program>();
+    program->gl = &gl;
+    program->effect = effect;
+    program->features = features;
+    program->attributes = effect.attributesFor(features);
+    program->textures = effect.texturesFor(features);
+    program->parameters = effect.parametersFor(features);
+
+    std::vector<GLuint> shaders;
+    try {
+        for (const auto& source : effect.stages) shaders.push_back(compileStage(gl, effect, source, features));
+    } catch (...) {
+        for (GLuint s : shaders) gl.DeleteShader(s);
+        throw;
+    }
+    program->id = gl.CreateProgram();
+    for (GLuint s : shaders) gl.AttachShader(program->id, s);
+    for (Attribute a : program->attributes)
+        gl.BindAttribLocation(program->id, static_cast<GLuint>(attributeLocation(a)), attributeGlslName(a));
+    gl.LinkProgram(program->id);
+    for (GLuint s : shaders) gl.DeleteShader(s);
+    GLint ok = GL_FALSE;
+    gl.GetProgramiv(program->id, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        GLint length = 0;
+        gl.GetProgramiv(program->id, GL_INFO_LOG_LENGTH, &length);
+        std::string log(static_cast<std::size_t>(std::max(length, 1)), '\0');
+        gl.GetProgramInfoLog(program->id, length, nullptr, log.data());
+        log.resize(std::strlen(log.c_str()));
+        fail(effect.file, fmt::format("effect '{}' does not link:\n{}", effect.name, log));
+    }
+    program->uModelViewProjection = gl.GetUniformLocation(program->id, "uModelViewProjection");
+    program->uLightDirObject = gl.GetUniformLocation(program->id, "uLightDirObject");
+    program->uEyePosObject = gl.GetUniformLocation(program->id, "uEyePosObject");
+    return program;
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+    gl::Context& context;
+    const gl::Functions& gl;
+    std::filesystem::path effectsDir;
+
+    Mesh mesh;
+    bool haveMesh = false;
+    std::array<GLuint, kAttributeCount> vertexBuffers{};  // 0 = not uploaded
+    GLuint indexBuffer = 0;
+    GLuint vertexArray = 0;
+    bool vertexArrayDirty = true;
+
+    std::map<std::string, GLuint> textures;  // role -> texture
+    std::map<std::string, std::unique_ptr<Program>> programs;  // variant key -> program
+    Program* current = nullptr;
+    std::map<std::string, std::vector<float>> overrides;
+
+    Impl(gl::Context& c, std::filesystem::path dir) : context(c), gl(c.gl()), effectsDir(std::move(dir)) {}
+
+    ~Impl() {
+        context.makeCurrent();
+        releaseMesh();
+        for (auto& [role, tex] : textures) gl.DeleteTextures(1, &tex);
+        programs.clear();
+    }
+
+    void releaseMesh() {
+        for (GLuint& b : vertexBuffers)
+            if (b) gl.DeleteBuffers(1, &b), b = 0;
+        if (indexBuffer) gl.DeleteBuffers(1, &indexBuffer), indexBuffer = 0;
+        if (vertexArray) gl.DeleteVertexArrays(1, &vertexArray), vertexArray = 0;
+        vertexArrayDirty = true;
+    }
+
+    bool meshHas(Attribute a) const {
+        switch (a) {
+            case Attribute::Position: return !mesh.positions.empty();
+            case Attribute::Normal: return !mesh.normals.empty();
+            case Attribute::Uv: return !mesh.uvs.empty();
+            case Attribute::Tangent: return !mesh.tangents.empty();
+            case Attribute::Binormal: return !mesh.binormals.empty();
+        }
+        return false;
+    }
+
+    GLuint upload(GLenum target, const void* data, std::size_t bytes) {
+        GLuint buffer = 0;
+        gl.GenBuffers(1, &buffer);
+        gl.BindBuffer(target, buffer);
+        gl.BufferData(target, static_cast<GLsizeiptr>(bytes), data, GL_STATIC_DRAW);
+        return buffer;
+    }
+
+    void uploadAttribute(Attribute a) {
+        GLuint& buffer = vertexBuffers[static_cast<int>(a)];
+        if (buffer) return;
+        switch (a) {
+            case Attribute::Position:
+                buffer = upload(GL_ARRAY_BUFFER, mesh.positions.data(), mesh.positions.size() * sizeof(glm::vec3));
+                break;
+            case Attribute::Normal:
+                buffer = upload(GL_ARRAY_BUFFER, mesh.normals.data(), mesh.normals.size() * sizeof(glm::vec3));
+                break;
+            case Attribute::Uv:
+                buffer = upload(GL_ARRAY_BUFFER, mesh.uvs.data(), mesh.uvs.size() * sizeof(glm::vec2));
+                break;
+            case Attribute::Tangent:
+                buffer = upload(GL_ARRAY_BUFFER, mesh.tangents.data(), mesh.tangents.size() * sizeof(glm::vec4));
+                break;
+            case Attribute::Binormal:
+                buffer = upload(GL_ARRAY_BUFFER, mesh.binormals.data(), mesh.binormals.size() * sizeof(glm::vec3));
+                break;
+        }
+    }
+
+    static int componentsOf(Attribute a) {
+        switch (a) {
+            case Attribute::Uv: return 2;
+            case Attribute::Tangent: return 4;
+            default: return 3;
+        }
+    }
+
+    // The vertex array holds exactly the attributes the current variant reads.
+    void bindVertexArray() {
+        if (!vertexArrayDirty) {
+            gl.BindVertexArray(vertexArray);
+            return;
+        }
+        if (vertexArray) gl.DeleteVertexArrays(1, &vertexArray);
+        gl.GenVertexArrays(1, &vertexArray);
+        gl.BindVertexArray(vertexArray);
+        for (Attribute a : current->attributes) {
+            uploadAttribute(a);
+            gl.BindBuffer(GL_ARRAY_BUFFER, vertexBuffers[static_cast<int>(a)]);
+            const auto location = static_cast<GLuint>(attributeLocation(a));
+            gl.EnableVertexAttribArray(location);
+            gl.VertexAttribPointer(location, componentsOf(a), GL_FLOAT, GL_FALSE, 0, nullptr);
+        }
+        if (!indexBuffer)
+            indexBuffer = upload(GL_ELEMENT_ARRAY_BUFFER, mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t));
+        gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, indexBuffer);
+        vertexArrayDirty = false;
+    }
+
+    void setUniform(GLint location, const std::vector<float>& v, int components) {
+        if (location < 0) return;
+        switch (components) {
+            case 1: gl.Uniform1fv(location, 1, v.data()); break;
+            case 2: gl.Uniform2fv(location, 1, v.data()); break;
+            case 3: gl.Uniform3fv(location, 1, v.data()); break;
+            default: gl.Uniform4fv(location, 1, v.data()); break;
+        }
+    }
+};
+
+Renderer::Renderer(gl::Context& context, std::filesystem::path effectsDir)
+    : impl_(std::make_unique<Impl>(context, std::move(effectsDir))) {}
+
+Renderer::~Renderer() = default;
+
+void Renderer::setMesh(const Mesh& mesh) {
+    validate(mesh, "renderer mesh");
+    impl_->context.makeCurrent();
+    impl_->releaseMesh();
+    impl_->mesh = mesh;
+    impl_->haveMesh = true;
+}
+
+void Renderer::setTexture(const std::string& role, const Image& image) {
+    if (image.empty() || image.channels < 1 || image.channels > 4)
+        throw Error(fmt::format("texture '{}': expected a non-empty image with 1 to 4 channels", role));
+    const auto& gl = impl_->gl;
+    impl_->context.makeCurrent();
+    static constexpr GLenum formats[] = {GL_RED, GL_RG, GL_RGB, GL_RGBA};
+    static constexpr GLenum internalFormats[] = {GL_R8, GL_RG8, GL_RGB8, GL_RGBA8};
+    const int w = image.width, h = image.height, c = image.channels;
+    // GL row 0 is v = 0, the bottom row as displayed, so rows go up bottom-first.
+    std::vector<unsigned char> bytes(image.pixels.size());
+    for (int y = 0; y < h; ++y) {
+        const float* src = image.at(0, h - 1 - y);
+        unsigned char* dst = bytes.data() + static_cast<std::size_t>(y) * w * c;
+        for (int i = 0; i < w * c; ++i) dst[i] = static_cast<unsigned char>(quantize(src[i], PixelFormat::UInt8));
+    }
+    GLuint& texture = impl_->textures[role];
+    if (!texture) gl.GenTextures(1, &texture);
+    gl.ActiveTexture(GL_TEXTURE0);
+    gl.BindTexture(GL_TEXTURE_2D, texture);
+    gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    gl.TexImage2D(GL_TEXTURE_2D, 0, static_cast<GLint>(internalFormats[c - 1]), w, h, 0, formats[c - 1],
+                  GL_UNSIGNED_BYTE, bytes.data());
+    gl.GenerateMipmap(GL_TEXTURE_2D);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+    if (GLenum e = gl.GetError(); e != GL_NO_ERROR)
+        throw Error(fmt::format("texture '{}' ({}x{}): upload failed with {}", role, w, h, gl::errorName(e)));
+}
+
+void Renderer::setEffect(const std::string& name, const std::set<std::string>* requested) {
+    EffectDescription effect = loadEffect(impl_->effectsDir, name);
+    const std::set<std::string> features = effect.resolveFeatures(requested);
+    std::string key = name;
+    for (const auto& f : features) key += "+" + f;
+    auto& slot = impl_->programs[key];
+    if (!slot) {
+        impl_->context.makeCurrent();
+        try {
+            slot = buildProgram(impl_->gl, effect, features);
+        } catch (...) {
+            impl_->programs.erase(key);
+            throw;
+        }
+    }
+    if (impl_->current != slot.get()) impl_->vertexArrayDirty = true;
+    impl_->current = slot.get();
+}
+
+void Renderer::setParameter(const std::string& uniform, std::vector<float> value) {
+    impl_->overrides[uniform] = std::move(value);
+}
+
+const EffectDescription& Renderer::effect() const {
+    if (!impl_->current) throw Error("renderer: no effect set");
+    return impl_->current->effect;
+}
+
+const std::set<std::string>& Renderer::features() const {
+    if (!impl_->current) throw Error("renderer: no effect set");
+    return impl_->current->features;
+}
+
+void Renderer::checkInputs() const {
+    const Program* p = impl_->current;
+    if (!p) throw Error("renderer: no effect set");
+    if (!impl_->haveMesh) throw Error("renderer: no mesh set");
+    for (Attribute a : p->attributes)
+        if (!impl_->meshHas(a))
+            throw Error(fmt::format("effect '{}' reads vertex attribute '{}', which the mesh does not have",
+                                    p->effect.name, attributeName(a)));
+    for (const auto& t : p->textures)
+        if (!impl_->textures.count(t.role))
+            throw Error(fmt::format("effect '{}' needs a '{}' texture, and none was given", p->effect.name, t.role));
+    for (const auto& [uniform, value] : impl_->overrides) {
+        auto it = std::find_if(p->parameters.begin(), p->parameters.end(),
+                               [&](const auto& q) { return q.uniform == uniform; });
+        if (it == p->parameters.end())
+            throw Error(fmt::format("effect '{}' has no parameter '{}'", p->effect.name, uniform));
+        if (static_cast<int>(value.size()) != it->components)
+            throw Error(fmt::format("parameter '{}' of effect '{}' takes {} values, not {}", uniform, p->effect.name,
+                                    it->components, value.size()));
+    }
+}
+
+void Renderer::render(const Camera& camera, const Lighting& lighting) {
+    checkInputs();
+    Impl& r = *impl_;
+    const auto& gl = r.gl;
+    Program& p = *r.current;
+    r.context.makeCurrent();
+    const int w = r.context.width(), h = r.context.height();
+    gl.Viewport(0, 0, w, h);
+    gl.Enable(GL_DEPTH_TEST);
+    gl.DepthFunc(GL_LESS);
+    gl.ClearColor(lighting.background.x, lighting.background.y, lighting.background.z, 1.0f);
+    gl.ClearDepth(1.0);
+    gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+
+    gl.UseProgram(p.id);
+    const float aspect = static_cast<float>(w) / static_cast<float>(std::max(h, 1));
+    const glm::mat4 view = camera.view();
+    const glm::mat4 mvp = camera.projection(aspect) * view * model_;
+    if (p.uModelViewProjection >= 0) gl.UniformMatrix4fv(p.uModelViewProjection, 1, GL_FALSE, glm::value_ptr(mvp));
+    // Lights go into object space once per frame: camera space -> world -> object (inverse model).
+    const glm::mat4 inverseModel = glm::inverse(model_);
+    const glm::vec3 toLightWorld = glm::transpose(glm::mat3(view)) * glm::normalize(lighting.toLightView);
+    const glm::vec3 toLightObject = glm::normalize(glm::mat3(inverseModel) * toLightWorld);
+    const glm::vec3 eyeObject = glm::vec3(inverseModel * glm::vec4(camera.position(), 1.0f));
+    if (p.uLightDirObject >= 0) gl.Uniform3fv(p.uLightDirObject, 1, glm::value_ptr(toLightObject));
+    if (p.uEyePosObject >= 0) gl.Uniform3fv(p.uEyePosObject, 1, glm::value_ptr(eyeObject));
+    for (const auto& param : p.parameters) {
+        auto it = r.overrides.find(param.uniform);
+        r.setUniform(gl.GetUniformLocation(p.id, param.uniform.c_str()), it != r.overrides.end() ? it->second : param.defaults,
+                     param.components);
+    }
+    for (std::size_t unit = 0; unit < p.textures.size(); ++unit) {
+        gl.ActiveTexture(GL_TEXTURE0 + static_cast<GLenum>(unit));
+        gl.BindTexture(GL_TEXTURE_2D, r.textures.at(p.textures[unit].role));
+        const GLint location = gl.GetUniformLocation(p.id, p.textures[unit].uniform.c_str());
+        if (location >= 0) gl.Uniform1i(location, static_cast<GLint>(unit));
+    }
+    r.bindVertexArray();
+    gl.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(r.mesh.indices.size()), GL_UNSIGNED_INT, nullptr);
+    gl.BindVertexArray(0);
+    if (GLenum e = gl.GetError(); e != GL_NO_ERROR)
+        throw Error(fmt::format("effect '{}': drawing failed with {}", p.effect.name, gl::errorName(e)));
+}
+
+Image Renderer::renderImage(const Camera& camera, const Lighting& lighting) {
+    render(camera, lighting);
+    impl_->context.present();
+    return impl_->context.readback();
+}
+
+}  // namespace nm::render

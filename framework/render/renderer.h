@@ -1,0 +1,68 @@
+#pragma once
+// Draws one mesh with one effect variant into the current framebuffer of a gl::Context
+// (offscreen or window; the renderer does not know which).
+//
+// Uniforms the renderer supplies when a variant declares them (semantics):
+//   mat4 uModelViewProjection
+//   vec3 uLightDirObject   unit vector towards the light, in object space (inverse model, per frame on the CPU)
+//   vec3 uEyePosObject     camera position in object space
+// Everything else comes from the effect's parameters (defaults) or setParameter().
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "core/mesh.h"
+#include "gl/context.h"
+#include "io/image.h"
+#include "render/camera.h"
+#include "render/effect.h"
+
+namespace nm::render {
+
+struct Lighting {
+    // Direction towards the light in camera space (x right, y up, z towards the viewer), so the
+    // light stays put on screen while the camera orbits.
+    glm::vec3 toLightView{-0.45f, 0.55f, 0.70f};
+    glm::vec3 background{0.16f, 0.17f, 0.20f};
+};
+
+class Renderer {
+public:
+    explicit Renderer(gl::Context& context, std::filesystem::path effectsDir = defaultEffectsDir());
+    ~Renderer();
+    Renderer(const Renderer&) = delete;
+    Renderer& operator=(const Renderer&) = delete;
+
+    // Keeps a copy; attributes are uploaded when a variant first reads them.
+    void setMesh(const Mesh& mesh);
+    // An image for a texture role ("normal-map"); uploaded now, mipmapped, sampled trilinearly with
+    // v = 0 at the image's bottom row.
+    void setTexture(const std::string& role, const Image& image);
+    // Loads effects/NAME.effect and compiles the variant (features: the defaults when null).
+    // Throws nm::Error for unknown effects, bad effect files and GLSL errors (naming file and line).
+    void setEffect(const std::string& name, const std::set<std::string>* features = nullptr);
+    void setParameter(const std::string& uniform, std::vector<float> value);
+
+    const EffectDescription& effect() const;
+    const std::set<std::string>& features() const;
+    // Throws nm::Error when the mesh lacks an attribute the variant reads or a texture role is unset.
+    void checkInputs() const;
+
+    void setModelMatrix(const glm::mat4& model) { model_ = model; }
+    // Clears and draws the whole framebuffer.
+    void render(const Camera& camera, const Lighting& lighting);
+    // render() then Context::readback() (RGBA, row 0 on top).
+    Image renderImage(const Camera& camera, const Lighting& lighting);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+    glm::mat4 model_{1.0f};
+};
+
+}  // namespace nm::render
