@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include <glm/gtc/type_precision.hpp>
+#include <tbb/parallel_for.h>
 
 namespace nm::procedural {
 
@@ -91,7 +92,7 @@ EmbossedRing makeEmbossedRing(const EmbossedRingOptions& options) {
 
     Image& map = ring.objectNormalMap;
     map = Image(options.mapWidth, options.mapHeight, 3);
-    for (int y = 0; y < map.height; ++y) {
+    tbb::parallel_for(0, map.height, [&](int y) {
         const double v = 1.0 - (y + 0.5) / map.height;
         for (int x = 0; x < map.width; ++x) {
             const double u = (x + 0.5) / map.width;
@@ -99,7 +100,7 @@ EmbossedRing makeEmbossedRing(const EmbossedRingOptions& options) {
             float* texel = map.at(x, y);
             for (int c = 0; c < 3; ++c) texel[c] = static_cast<float>(n[c] * 0.5 + 0.5);
         }
-    }
+    });
     return ring;
 }
 

@@ -33,6 +33,35 @@ Camera Camera::framingSphere(const glm::vec3& center, float sphereRadius, float 
     return c;
 }
 
+Camera Camera::fit(const Mesh& mesh, float aspect, float yawDeg, float pitchDeg) {
+    Camera c = framing(mesh, aspect, yawDeg, pitchDeg);
+    const glm::vec3 toCamera = glm::normalize(c.position() - c.target);
+    const glm::vec3 right = glm::normalize(glm::cross(glm::vec3(0, 1, 0), toCamera));
+    const glm::vec3 up = glm::cross(toCamera, right);
+    // Centre the silhouette's extent (parallel projection is close enough for centring).
+    glm::vec2 lo(1e30f), hi(-1e30f);
+    for (const glm::vec3& p : mesh.positions) {
+        const glm::vec2 q(glm::dot(p - c.target, right), glm::dot(p - c.target, up));
+        lo = glm::min(lo, q);
+        hi = glm::max(hi, q);
+    }
+    const glm::vec2 mid = 0.5f * (lo + hi);
+    c.target += mid.x * right + mid.y * up;
+    const float tanY = std::tan(glm::radians(c.fovYDeg) * 0.5f), tanX = tanY * aspect;
+    float distance = 0.0f;
+    for (const glm::vec3& p : mesh.positions) {
+        const glm::vec3 d = p - c.target;
+        const float depth = glm::dot(d, toCamera);  // towards the camera
+        distance = std::max({distance, depth + std::abs(glm::dot(d, right)) / tanX,
+                             depth + std::abs(glm::dot(d, up)) / tanY});
+    }
+    const float radius = c.farPlane - c.distance;  // 1.5 x the bounding sphere radius
+    c.distance = std::max(distance * 1.08f, 1e-5f);
+    c.nearPlane = std::max(c.distance - radius, c.distance * 0.01f);
+    c.farPlane = c.distance + radius;
+    return c;
+}
+
 glm::vec3 Camera::position() const {
     const float yaw = glm::radians(yawDeg), pitch = glm::radians(pitchDeg);
     const glm::vec3 dir(std::sin(yaw) * std::cos(pitch), std::sin(pitch), std::cos(yaw) * std::cos(pitch));

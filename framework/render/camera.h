@@ -21,6 +21,9 @@ struct Camera {
     // Same, with the tighter sphere around the box centre that just holds every vertex.
     static Camera framing(const Mesh& mesh, float aspect, float yawDeg = 0.0f, float pitchDeg = 0.0f);
 
+    // Frames the mesh tightly as seen from this yaw/pitch (the default for still images); orbiting
+    // away from that view may then cut the silhouette, which framing() never does.
+    static Camera fit(const Mesh& mesh, float aspect, float yawDeg, float pitchDeg);
     static Camera framingSphere(const glm::vec3& center, float radius, float aspect, float yawDeg, float pitchDeg);
 
     glm::vec3 position() const;

@@ -54,6 +54,8 @@ nm::ArgParser makeParser(const char* program, const char* summary, RenderOptions
 
 int renderWith(RenderOptions& o) {
     if (o.output.empty()) throw nm::Error("missing -o OUT (the image to write)");
+    // A misspelt effect is reported before any work.
+    if (!o.effect.empty()) nm::render::loadEffect(nm::render::defaultEffectsDir(), o.effect);
     nm::render::Scene scene;
     if (o.mesh.empty()) {
         scene = nm::render::defaultScene();
@@ -81,7 +83,7 @@ int renderWith(RenderOptions& o) {
         throw nm::Error(fmt::format("{}: {}", scene.name, e.what()));
     }
     const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
-    const auto camera = nm::render::Camera::framing(scene.mesh, aspect, o.yaw.value_or(scene.defaultYawDeg),
+    const auto camera = nm::render::Camera::fit(scene.mesh, aspect, o.yaw.value_or(scene.defaultYawDeg),
                                                     o.pitch.value_or(scene.defaultPitchDeg));
     nm::Image rgba = renderer.renderImage(camera, o.lighting);
     nm::Image rgb(rgba.width, rgba.height, 3);
