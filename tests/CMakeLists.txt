@@ -7,5 +7,6 @@ target_link_libraries(nmkit_tests PRIVATE nmkit_framework GTest::gtest_main)
 target_compile_definitions(nmkit_tests PRIVATE
   NMKIT_SHARED_DATA="${NMKIT_SHARED_DATA}"
   NMKIT_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden"
-  NMKIT_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  NMKIT_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+  NMKIT_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 gtest_discover_tests(nmkit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -58,6 +58,8 @@ public:
 
     virtual void setCallbacks(Callbacks callbacks) = 0;
     virtual void pollEvents() = 0;
+    // Sleeps until an event arrives or `timeoutSeconds` pass, then handles events.
+    virtual void waitEvents(double timeoutSeconds) = 0;
     virtual bool shouldClose() const = 0;
     virtual void requestClose() = 0;
     virtual void setTitle(const std::string& title) = 0;

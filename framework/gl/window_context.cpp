@@ -75,6 +75,7 @@ public:
 
     void setCallbacks(Callbacks callbacks) override { callbacks_ = std::move(callbacks); }
     void pollEvents() override { glfwPollEvents(); }
+    void waitEvents(double timeoutSeconds) override { glfwWaitEventsTimeout(timeoutSeconds); }
     bool shouldClose() const override { return glfwWindowShouldClose(window_); }
     void requestClose() override { glfwSetWindowShouldClose(window_, GLFW_TRUE); }
     void setTitle(const std::string& title) override { glfwSetWindowTitle(window_, title.c_str()); }

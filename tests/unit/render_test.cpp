@@ -424,3 +424,59 @@ TEST(RenderCli, RendersTheDefaultScene) {
     EXPECT_EQ(image.height, 48);
     EXPECT_GT(coverage(image, nm::render::Lighting{}.background), 0.2);
 }
+
+// The window path: same loader, same renderer, driven through Xvfb and xdotool.
+namespace {
+
+bool haveXvfb() { return std::system("command -v xvfb-run >/dev/null && command -v xdotool >/dev/null") == 0; }
+
+}  // namespace
+
+TEST(RenderWindow, FirstFrameMatchesTheOffscreenRender) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    auto dir = nm::test::scratchDir();
+    const auto shot = dir / "window.png";
+    const std::string command = fmt::format(
+        "timeout 60 xvfb-run -a -s '-screen 0 640x480x24' '{}/nmkit' view --size {}x{} --frames 1 --screenshot '{}' "
+        "> '{}' 2>&1",
+        NMKIT_BIN_DIR, kWidth, kHeight, shot.string(), (dir / "log.txt").string());
+    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+    const nm::Image window = nm::readImage(shot);
+    // The viewer frames the bounding sphere (orbit-safe), so render the offscreen twin the same way.
+    const nm::render::Scene& scene = ringScene();
+    nm::render::Renderer renderer(sharedContext());
+    renderer.setMesh(scene.mesh);
+    renderer.setTexture("normal-map", *scene.normalMap);
+    renderer.setEffect("object-space");
+    const auto camera = nm::render::Camera::framing(scene.mesh, float(kWidth) / kHeight, scene.defaultYawDeg,
+                                                    scene.defaultPitchDeg);
+    nm::Image offscreen = renderer.renderImage(camera, nm::render::Lighting{});
+    nm::Image rgb(offscreen.width, offscreen.height, 3);
+    for (std::size_t i = 0; i < rgb.pixels.size() / 3; ++i)
+        for (int c = 0; c < 3; ++c) rgb.pixels[i * 3 + c] = offscreen.pixels[i * 4 + c];
+    // Both are llvmpipe; STACK.md measured OSMesa and GLX bit-identical. Allow 1 level of rounding.
+    const auto d = nm::test::compareImages(window, rgb, {1, 0.0, 0.01});
+    EXPECT_TRUE(d.sameShape) << window.width << "x" << window.height;
+    EXPECT_LE(d.maxChannelDiff, 1) << d.summary();
+}
+
+TEST(RenderWindow, KeysSwitchEffectsAndQuit) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    auto dir = nm::test::scratchDir();
+    const auto log = dir / "log.txt";
+    const std::string command =
+        fmt::format("timeout 60 xvfb-run -a -s '-screen 0 640x480x24' bash '{}/view_keys.sh' '{}/nmkit' > '{}' 2>&1",
+                    NMKIT_TESTS_DIR, NMKIT_BIN_DIR, log.string());
+    const int status = std::system(command.c_str());
+    std::ifstream in(log);
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    ASSERT_EQ(status, 0) << text;
+    EXPECT_NE(text.find("first frame"), std::string::npos) << text;
+    const auto one = text.find("key 1: effect gouraud"), two = text.find("key 2: effect object-space"),
+               quit = text.find("key q: quit");
+    ASSERT_NE(one, std::string::npos) << text;
+    ASSERT_NE(two, std::string::npos) << text;
+    ASSERT_NE(quit, std::string::npos) << text;
+    EXPECT_LT(one, two);
+    EXPECT_LT(two, quit);
+}
