@@ -17,5 +17,8 @@ static void readMeshFile(benchmark::State& state, const char* relative) {
 }
 
 BENCHMARK_CAPTURE(readMeshFile, nmf_AddedBumpH, "ati/AddedBumpH.nmf")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(readMeshFile, obj_stanford_bunny, "models/stanford-bunny.obj")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(readMeshFile, obj_beast, "models/beast.obj")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(readMeshFile, obj_bunny_low_4800, "models/bunny-low-4800.obj")->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();
