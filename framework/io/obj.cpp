@@ -336,28 +336,44 @@ void writeObj(const std::filesystem::path& path, const Mesh& mesh) {
     const bool uvs = mesh.hasUvs();
     const bool third = frames || mesh.hasNormals();
 
+    // Vertices go out in the order the triangles first use them, the order readObj numbers them in, so
+    // a mesh read from OBJ is written back as it was and rewriting a written file changes no byte.
+    std::vector<std::uint32_t> order, number(mesh.vertexCount(), kNone);
+    order.reserve(mesh.vertexCount());
+    for (std::uint32_t v : mesh.indices)
+        if (number[v] == kNone) {
+            number[v] = static_cast<std::uint32_t>(order.size());
+            order.push_back(v);
+        }
+
     fmt::memory_buffer out;
     auto to = std::back_inserter(out);
-    fmt::format_to(to, "# nmkit: {} vertices, {} triangles{}\n", mesh.vertexCount(), mesh.triangleCount(),
+    fmt::format_to(to, "# nmkit: {} vertices, {} triangles{}\n", order.size(), mesh.triangleCount(),
                    frames ? "; vx = normal, binormal, tangent" : "");
     // "{}" is fmt's shortest round-trip form: reading it back gives the same float bits.
-    for (const glm::vec3& p : mesh.positions) fmt::format_to(to, "v {} {} {}\n", p.x, p.y, p.z);
+    for (std::uint32_t v : order) {
+        const glm::vec3& p = mesh.positions[v];
+        fmt::format_to(to, "v {} {} {}\n", p.x, p.y, p.z);
+    }
     if (uvs)
-        for (const glm::vec2& t : mesh.uvs) fmt::format_to(to, "vt {} {}\n", t.x, t.y);
+        for (std::uint32_t v : order) fmt::format_to(to, "vt {} {}\n", mesh.uvs[v].x, mesh.uvs[v].y);
     if (frames) {
-        for (std::size_t i = 0; i < mesh.vertexCount(); ++i) {
-            const glm::vec3& n = mesh.normals[i];
-            const glm::vec3& b = mesh.binormals[i];
-            const glm::vec4& t = mesh.tangents[i];
+        for (std::uint32_t v : order) {
+            const glm::vec3& n = mesh.normals[v];
+            const glm::vec3& b = mesh.binormals[v];
+            const glm::vec4& t = mesh.tangents[v];
             fmt::format_to(to, "vx {} {} {} {} {} {} {} {} {}\n", n.x, n.y, n.z, b.x, b.y, b.z, t.x, t.y, t.z);
         }
     } else if (third) {
-        for (const glm::vec3& n : mesh.normals) fmt::format_to(to, "vn {} {} {}\n", n.x, n.y, n.z);
+        for (std::uint32_t v : order) {
+            const glm::vec3& n = mesh.normals[v];
+            fmt::format_to(to, "vn {} {} {}\n", n.x, n.y, n.z);
+        }
     }
     for (std::size_t t = 0; t < mesh.triangleCount(); ++t) {
         out.push_back('f');
         for (int c = 0; c < 3; ++c) {
-            const std::uint32_t k = mesh.indices[3 * t + c] + 1;
+            const std::uint32_t k = number[mesh.indices[3 * t + c]] + 1;
             if (uvs && third) fmt::format_to(to, " {0}/{0}/{0}", k);
             else if (uvs) fmt::format_to(to, " {0}/{0}", k);
             else if (third) fmt::format_to(to, " {0}//{0}", k);

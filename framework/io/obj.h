@@ -24,8 +24,10 @@ namespace nm {
 Mesh readObj(const std::filesystem::path& path);
 
 // Writes one `v`, `vt` (when the mesh has uvs) and `vn` per vertex, or `vx` instead of `vn` when the
-// mesh has tangent frames, and faces `f a/a/a` (1-based). Floats are written in their shortest form
-// that reads back to the same bits, so readObj(writeObj(mesh)) == mesh. Written atomically.
+// mesh has tangent frames, and faces `f a/a/a` (1-based). Vertices are written in the order the
+// triangles first use them (unused ones are left out), which is how readObj numbers them: a mesh read
+// from OBJ is written back unchanged, and rewriting a written file reproduces it byte for byte. Floats
+// are written in their shortest form that reads back to the same bits. Written atomically.
 void writeObj(const std::filesystem::path& path, const Mesh& mesh);
 
 }  // namespace nm

@@ -382,3 +382,17 @@ TEST(ObjWrite, SharedModelRoundTripIsExact) {
     nm::writeObj(path, original);
     expectSameBits(nm::readObj(path), original);
 }
+
+TEST(ObjWrite, VerticesAreWrittenInFirstUseOrderSoRewritesAreByteIdentical) {
+    nm::Mesh m;
+    m.positions = {{9, 9, 9}, {0, 1, 0}, {1, 0, 0}, {0, 0, 0}};  // vertex 0 unused, the rest reversed
+    m.indices = {3, 2, 1};
+    const auto dir = nm::test::scratchDir();
+    nm::writeObj(dir / "a.obj", m);
+    nm::Mesh back = nm::readObj(dir / "a.obj");
+    EXPECT_EQ(back.positions, (std::vector<glm::vec3>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}));
+    EXPECT_EQ(back.indices, (std::vector<std::uint32_t>{0, 1, 2}));
+    nm::writeObj(dir / "b.obj", back);
+    std::ifstream a(dir / "a.obj"), b(dir / "b.obj");
+    EXPECT_EQ(std::string((std::istreambuf_iterator<char>(a)), {}), std::string((std::istreambuf_iterator<char>(b)), {}));
+}
