@@ -7,6 +7,7 @@
 #include "command.h"
 #include "core/args.h"
 #include "core/error.h"
+#include "geometry/normals.h"
 #include "gl/context.h"
 #include "io/image.h"
 #include "io/mesh_io.h"
@@ -62,6 +63,7 @@ int renderWith(RenderOptions& o) {
     } else {
         scene.name = o.mesh;
         scene.mesh = nm::readMesh(o.mesh);
+        if (!scene.mesh.hasNormals()) nm::computeSmoothNormals(scene.mesh);  // per-vertex lighting needs them
     }
     if (!o.normalMap.empty()) scene.normalMap = nm::readImage(o.normalMap);
     const std::string effectName = o.effect.empty() ? scene.defaultEffect() : o.effect;

@@ -10,6 +10,7 @@
 #include "command.h"
 #include "core/args.h"
 #include "core/error.h"
+#include "geometry/normals.h"
 #include "gl/context.h"
 #include "io/image.h"
 #include "io/mesh_io.h"
@@ -40,6 +41,7 @@ int runView(int argc, char** argv) {
     } else {
         scene.name = meshPath;
         scene.mesh = nm::readMesh(meshPath);
+        if (!scene.mesh.hasNormals()) nm::computeSmoothNormals(scene.mesh);  // per-vertex lighting needs them
     }
     if (!normalMapPath.empty()) scene.normalMap = nm::readImage(normalMapPath);
     if (effect.empty()) effect = scene.defaultEffect();
