@@ -83,12 +83,10 @@ EffectDescription parseEffect(const std::filesystem::path& file) {
             expectArgs(1, "effect NAME");
             effect.name = words[1];
         } else if (key == "summary") {
-            auto pos = raw.find("summary") + 7;
-            effect.summary = raw.substr(raw.find_first_not_of(" \t", pos) == std::string::npos
-                                            ? raw.size()
-                                            : raw.find_first_not_of(" \t", pos));
-            while (!effect.summary.empty() && std::isspace(static_cast<unsigned char>(effect.summary.back())))
-                effect.summary.pop_back();
+            // The rest of the line, as written.
+            const auto start = raw.find_first_not_of(" \t", raw.find("summary") + 7);
+            const auto end = raw.find_last_not_of(" \t\r");
+            effect.summary = start == std::string::npos ? "" : raw.substr(start, end - start + 1);
         } else if (key == "glsl") {
             expectArgs(1, "glsl VERSION");
             try {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstring>
 
 #include <fmt/format.h>
@@ -26,6 +27,8 @@ struct Program {
     std::vector<EffectDescription::TextureUse> textures;
     std::vector<EffectDescription::Parameter> parameters;
     GLint uModelViewProjection = -1, uLightDirObject = -1, uEyePosObject = -1;
+    std::vector<GLint> parameterLocations;  // parallel to parameters
+    std::vector<GLint> textureLocations;    // parallel to textures
 
     ~Program() {
         if (id) gl->DeleteProgram(id);
@@ -91,6 +94,11 @@ std::unique_ptr<Program> buildProgram(const gl::Functions& gl, const EffectDescr
     program->uModelViewProjection = gl.GetUniformLocation(program->id, "uModelViewProjection");
     program->uLightDirObject = gl.GetUniformLocation(program->id, "uLightDirObject");
     program->uEyePosObject = gl.GetUniformLocation(program->id, "uEyePosObject");
+    // A declared parameter the shaders do not use (or the compiler dropped) simply has location -1.
+    for (const auto& p : program->parameters)
+        program->parameterLocations.push_back(gl.GetUniformLocation(program->id, p.uniform.c_str()));
+    for (const auto& t : program->textures)
+        program->textureLocations.push_back(gl.GetUniformLocation(program->id, t.uniform.c_str()));
     return program;
 }
 
@@ -231,22 +239,35 @@ void Renderer::setTexture(const std::string& role, const Image& image) {
     const auto& gl = impl_->gl;
     impl_->context.makeCurrent();
     static constexpr GLenum formats[] = {GL_RED, GL_RG, GL_RGB, GL_RGBA};
-    static constexpr GLenum internalFormats[] = {GL_R8, GL_RG8, GL_RGB8, GL_RGBA8};
+    static constexpr GLenum internal8[] = {GL_R8, GL_RG8, GL_RGB8, GL_RGBA8};
+    static constexpr GLenum internal16[] = {GL_R16, GL_RG16, GL_RGB16, GL_RGBA16};
     const int w = image.width, h = image.height, c = image.channels;
+    // 8-bit when every value is an exact 8-bit level (maps read from 8-bit files), else 16-bit so
+    // baked float maps keep their precision.
+    const bool eightBit = std::all_of(image.pixels.begin(), image.pixels.end(), [](float v) {
+        return std::abs(static_cast<float>(quantize(v, PixelFormat::UInt8)) / 255.0f - v) < 1e-6f;
+    });
     // GL row 0 is v = 0, the bottom row as displayed, so rows go up bottom-first.
-    std::vector<unsigned char> bytes(image.pixels.size());
+    const std::size_t rowValues = static_cast<std::size_t>(w) * c;
+    std::vector<unsigned char> bytes;
+    std::vector<unsigned short> shorts;
+    if (eightBit) bytes.resize(image.pixels.size());
+    else shorts.resize(image.pixels.size());
     for (int y = 0; y < h; ++y) {
         const float* src = image.at(0, h - 1 - y);
-        unsigned char* dst = bytes.data() + static_cast<std::size_t>(y) * w * c;
-        for (int i = 0; i < w * c; ++i) dst[i] = static_cast<unsigned char>(quantize(src[i], PixelFormat::UInt8));
+        for (std::size_t i = 0; i < rowValues; ++i) {
+            if (eightBit) bytes[y * rowValues + i] = static_cast<unsigned char>(quantize(src[i], PixelFormat::UInt8));
+            else shorts[y * rowValues + i] = static_cast<unsigned short>(quantize(src[i], PixelFormat::UInt16));
+        }
     }
     GLuint& texture = impl_->textures[role];
     if (!texture) gl.GenTextures(1, &texture);
     gl.ActiveTexture(GL_TEXTURE0);
     gl.BindTexture(GL_TEXTURE_2D, texture);
     gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    gl.TexImage2D(GL_TEXTURE_2D, 0, static_cast<GLint>(internalFormats[c - 1]), w, h, 0, formats[c - 1],
-                  GL_UNSIGNED_BYTE, bytes.data());
+    gl.TexImage2D(GL_TEXTURE_2D, 0, static_cast<GLint>((eightBit ? internal8 : internal16)[c - 1]), w, h, 0,
+                  formats[c - 1], eightBit ? GL_UNSIGNED_BYTE : GL_UNSIGNED_SHORT,
+                  eightBit ? static_cast<const void*>(bytes.data()) : static_cast<const void*>(shorts.data()));
     gl.GenerateMipmap(GL_TEXTURE_2D);
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
@@ -337,16 +358,15 @@ void Renderer::render(const Camera& camera, const Lighting& lighting) {
     const glm::vec3 eyeObject = glm::vec3(inverseModel * glm::vec4(camera.position(), 1.0f));
     if (p.uLightDirObject >= 0) gl.Uniform3fv(p.uLightDirObject, 1, glm::value_ptr(toLightObject));
     if (p.uEyePosObject >= 0) gl.Uniform3fv(p.uEyePosObject, 1, glm::value_ptr(eyeObject));
-    for (const auto& param : p.parameters) {
+    for (std::size_t i = 0; i < p.parameters.size(); ++i) {
+        const auto& param = p.parameters[i];
         auto it = r.overrides.find(param.uniform);
-        r.setUniform(gl.GetUniformLocation(p.id, param.uniform.c_str()), it != r.overrides.end() ? it->second : param.defaults,
-                     param.components);
+        r.setUniform(p.parameterLocations[i], it != r.overrides.end() ? it->second : param.defaults, param.components);
     }
     for (std::size_t unit = 0; unit < p.textures.size(); ++unit) {
         gl.ActiveTexture(GL_TEXTURE0 + static_cast<GLenum>(unit));
         gl.BindTexture(GL_TEXTURE_2D, r.textures.at(p.textures[unit].role));
-        const GLint location = gl.GetUniformLocation(p.id, p.textures[unit].uniform.c_str());
-        if (location >= 0) gl.Uniform1i(location, static_cast<GLint>(unit));
+        if (p.textureLocations[unit] >= 0) gl.Uniform1i(p.textureLocations[unit], static_cast<GLint>(unit));
     }
     r.bindVertexArray();
     gl.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(r.mesh.indices.size()), GL_UNSIGNED_INT, nullptr);
