@@ -31,8 +31,8 @@ nm::ArgParser makeParser(const char* program, const char* summary, RenderOptions
                 [&](const std::string& v) { o.effect = v; })
         .option("--size", "WxH", "image size in pixels (default 1024x768)",
                 [&](const std::string& v) { nm::parseSize("--size", v, o.width, o.height); })
-        .option("--yaw", "DEG", "orbit around the vertical axis", [&](const std::string& v) { o.yaw = nm::parseFloat("--yaw", v); })
-        .option("--pitch", "DEG", "orbit up (+) or down (-), within +-89",
+        .option("--yaw", "DEG", "orbit around the vertical axis (default: a three-quarter view)", [&](const std::string& v) { o.yaw = nm::parseFloat("--yaw", v); })
+        .option("--pitch", "DEG", "orbit up (+) or down (-), within +-89 (default: from slightly above)",
                 [&](const std::string& v) { o.pitch = nm::parseFloat("--pitch", v); })
         .option("--light", "X,Y,Z", "direction towards the light in camera space (x right, y up, z to the viewer)",
                 [&](const std::string& v) {
