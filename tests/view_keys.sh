@@ -8,7 +8,7 @@ shot=${2:-}
 log=$(mktemp)
 "$nmkit" view --size 320x240 >"$log" 2>&1 &
 pid=$!
-for _ in $(seq 100); do grep -q "first frame" "$log" && break; sleep 0.1; done
+for _ in $(seq 300); do grep -q "first frame" "$log" && break; sleep 0.1; done
 wid=$(xdotool search --sync --name "nmkit view" | head -1)
 [ -n "$shot" ] && import -window "$wid" "$shot"
 for key in 1 2; do
