@@ -1,6 +1,9 @@
 // Frame time on OSMesa/llvmpipe at 1024x768: the ATI car and the procedural default scene, per
 // effect. Wall-clock per frame (llvmpipe renders on its own threads), including glFinish.
 #include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
 
 #include <benchmark/benchmark.h>
 
@@ -14,8 +17,12 @@ namespace {
 
 constexpr int kWidth = 1024, kHeight = 768;
 
-nm::gl::Context& context() {
-    static auto c = nm::gl::createOffscreenContext(kWidth, kHeight);
+// One context per sample count (the argument of each benchmark: 1 = no antialiasing, 4 = nmkit render's default).
+nm::gl::Context& context(int samples) {
+    static std::map<int, std::unique_ptr<nm::gl::Context>> contexts;
+    auto& c = contexts[samples];
+    if (!c) c = nm::gl::createOffscreenContext(kWidth, kHeight, samples);
+    c->makeCurrent();
     return *c;
 }
 
@@ -42,17 +49,18 @@ void renderFrames(benchmark::State& state, const nm::render::Scene* scene, const
         state.SkipWithError("shared data ../shared/data/ati not present");
         return;
     }
-    nm::render::Renderer renderer(context());
+    nm::gl::Context& gl = context(static_cast<int>(state.range(0)));
+    nm::render::Renderer renderer(gl);
     renderer.setMesh(scene->mesh);
     if (scene->normalMap) renderer.setTexture("normal-map", *scene->normalMap);
     renderer.setEffect(effect);
     const auto camera = nm::render::Camera::fit(scene->mesh, float(kWidth) / kHeight, scene->defaultYawDeg,
                                                 scene->defaultPitchDeg);
     renderer.render(camera, {});  // first frame compiles llvmpipe's shader variants
-    context().present();
+    gl.present();
     for (auto _ : state) {
         renderer.render(camera, {});
-        context().present();
+        gl.present();
     }
     state.counters["triangles"] = static_cast<double>(scene->mesh.triangleCount());
 }
@@ -64,9 +72,9 @@ void BM_DefaultSceneObjectSpace(benchmark::State& s) { renderFrames(s, defaultSc
 
 }  // namespace
 
-BENCHMARK(BM_CarGouraud)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_CarObjectSpace)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_DefaultSceneGouraud)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_DefaultSceneObjectSpace)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CarGouraud)->Arg(1)->Arg(4)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CarObjectSpace)->Arg(1)->Arg(4)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DefaultSceneGouraud)->Arg(1)->Arg(4)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DefaultSceneObjectSpace)->Arg(1)->Arg(4)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();

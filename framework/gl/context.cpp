@@ -33,6 +33,7 @@ Image Context::readback() const {
     const Functions& gl = *functions_;
     const int w = width(), h = height();
     std::vector<unsigned char> rgba(static_cast<std::size_t>(w) * h * 4);
+    gl.BindFramebuffer(GL_READ_FRAMEBUFFER, 0);
     gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
     gl.ReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
     if (GLenum e = gl.GetError(); e != GL_NO_ERROR)

@@ -21,15 +21,18 @@ public:
     // Size of the default framebuffer in pixels.
     virtual int width() const = 0;
     virtual int height() const = 0;
-    // Shows the finished frame (window) or waits for it (offscreen).
+    // Shows the finished frame (window) or resolves and waits for it (offscreen).
     virtual void present() = 0;
+    // Binds the framebuffer drawing goes to (the renderer calls it before each frame).
+    virtual void bindDrawTarget() = 0;
 
     // The entry points of this context (valid while it is current).
     const Functions& gl() const { return *functions_; }
     // e.g. "4.5 (Core Profile) Mesa 22.3.6, llvmpipe (LLVM 15.0.6, 256 bits)"
     std::string description() const;
 
-    // The default framebuffer's colour as RGBA floats in [0,1], row 0 = top row.
+    // The default framebuffer's colour as RGBA floats in [0,1], row 0 = top row (after present()
+    // for an offscreen context; before it for a window, whose back buffer a swap invalidates).
     Image readback() const;
 
 protected:
@@ -42,8 +45,10 @@ private:
 };
 
 // OSMesa (llvmpipe) core-profile context rendering into its own RGBA buffer with a 24-bit depth
-// buffer. Needs no display. Throws nm::Error when no context >= 3.3 can be made.
-std::unique_ptr<Context> createOffscreenContext(int width, int height);
+// buffer. With samples > 1 drawing goes to a multisampled framebuffer object that present()
+// resolves into that buffer (so call present() before readback()). Needs no display. Throws
+// nm::Error when no context >= 3.3 can be made.
+std::unique_ptr<Context> createOffscreenContext(int width, int height, int samples = 1);
 
 // A GLFW window with a core-profile context. Input arrives through callbacks during pollEvents().
 class Window : public Context {
@@ -65,7 +70,8 @@ public:
     virtual void setTitle(const std::string& title) = 0;
 };
 
-// Throws nm::Error when there is no display or no suitable context.
-std::unique_ptr<Window> createWindow(int width, int height, const std::string& title);
+// Throws nm::Error when there is no display or no suitable context. samples > 1 asks for a
+// multisampled default framebuffer.
+std::unique_ptr<Window> createWindow(int width, int height, const std::string& title, int samples = 1);
 
 }  // namespace nm::gl

@@ -61,7 +61,17 @@
     X(PFNGLACTIVETEXTUREPROC, ActiveTexture, glActiveTexture)                        \
     X(PFNGLTEXIMAGE2DPROC, TexImage2D, glTexImage2D)                                 \
     X(PFNGLTEXPARAMETERIPROC, TexParameteri, glTexParameteri)                        \
-    X(PFNGLGENERATEMIPMAPPROC, GenerateMipmap, glGenerateMipmap)
+    X(PFNGLGENERATEMIPMAPPROC, GenerateMipmap, glGenerateMipmap)                     \
+    X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers, glGenFramebuffers)                  \
+    X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers, glDeleteFramebuffers)         \
+    X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer, glBindFramebuffer)                  \
+    X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus, glCheckFramebufferStatus) \
+    X(PFNGLFRAMEBUFFERRENDERBUFFERPROC, FramebufferRenderbuffer, glFramebufferRenderbuffer) \
+    X(PFNGLGENRENDERBUFFERSPROC, GenRenderbuffers, glGenRenderbuffers)               \
+    X(PFNGLDELETERENDERBUFFERSPROC, DeleteRenderbuffers, glDeleteRenderbuffers)      \
+    X(PFNGLBINDRENDERBUFFERPROC, BindRenderbuffer, glBindRenderbuffer)               \
+    X(PFNGLRENDERBUFFERSTORAGEMULTISAMPLEPROC, RenderbufferStorageMultisample, glRenderbufferStorageMultisample) \
+    X(PFNGLBLITFRAMEBUFFERPROC, BlitFramebuffer, glBlitFramebuffer)
 
 namespace nm::gl {
 

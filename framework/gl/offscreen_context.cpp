@@ -8,6 +8,7 @@
 #endif
 #include <GL/osmesa.h>
 
+#include <algorithm>
 #include <vector>
 
 #include <fmt/format.h>
@@ -22,7 +23,7 @@ void* osmesaProcAddress(const char* name) { return reinterpret_cast<void*>(OSMes
 
 class OffscreenContext final : public Context {
 public:
-    OffscreenContext(int width, int height) : width_(width), height_(height) {
+    OffscreenContext(int width, int height, int samples) : width_(width), height_(height) {
         if (width <= 0 || height <= 0) throw Error(fmt::format("offscreen context: bad size {}x{}", width, height));
         // Newest first: 4.5 core is what Mesa 22 gives; anything from 3.3 up is enough.
         for (auto [major, minor] : {std::pair{4, 5}, {4, 1}, {3, 3}}) {
@@ -36,8 +37,16 @@ public:
         buffer_.resize(static_cast<std::size_t>(width_) * height_ * 4);
         makeCurrent();
         initFunctions(osmesaProcAddress, "offscreen context (OSMesa)");
+        if (samples > 1) createMultisampleTarget(samples);
     }
-    ~OffscreenContext() override { OSMesaDestroyContext(context_); }
+    ~OffscreenContext() override {
+        if (framebuffer_) {
+            makeCurrent();
+            gl().DeleteFramebuffers(1, &framebuffer_);
+            gl().DeleteRenderbuffers(2, renderbuffers_);
+        }
+        OSMesaDestroyContext(context_);
+    }
 
     void makeCurrent() override {
         if (!OSMesaMakeCurrent(context_, buffer_.data(), GL_UNSIGNED_BYTE, width_, height_))
@@ -45,18 +54,51 @@ public:
     }
     int width() const override { return width_; }
     int height() const override { return height_; }
-    void present() override { gl().Finish(); }
+    void present() override {
+        if (framebuffer_) {
+            // Resolve the samples into the OSMesa buffer, which readback() reads.
+            gl().BindFramebuffer(GL_READ_FRAMEBUFFER, framebuffer_);
+            gl().BindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+            gl().BlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+            gl().BindFramebuffer(GL_FRAMEBUFFER, 0);
+        }
+        gl().Finish();
+    }
+    void bindDrawTarget() override { gl().BindFramebuffer(GL_FRAMEBUFFER, framebuffer_); }
 
 private:
+    void createMultisampleTarget(int samples) {
+        const Functions& f = gl();
+        GLint maxSamples = 1;
+        f.GetIntegerv(GL_MAX_SAMPLES, &maxSamples);
+        samples = std::min(samples, static_cast<int>(maxSamples));
+        f.GenRenderbuffers(2, renderbuffers_);
+        f.BindRenderbuffer(GL_RENDERBUFFER, renderbuffers_[0]);
+        f.RenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, width_, height_);
+        f.BindRenderbuffer(GL_RENDERBUFFER, renderbuffers_[1]);
+        f.RenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, width_, height_);
+        f.GenFramebuffers(1, &framebuffer_);
+        f.BindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
+        f.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, renderbuffers_[0]);
+        f.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, renderbuffers_[1]);
+        const GLenum status = f.CheckFramebufferStatus(GL_FRAMEBUFFER);
+        f.BindFramebuffer(GL_FRAMEBUFFER, 0);
+        if (status != GL_FRAMEBUFFER_COMPLETE)
+            throw Error(fmt::format("offscreen context: {}x multisampled framebuffer incomplete (status 0x{:x})", samples,
+                                    status));
+    }
+
     int width_, height_;
+    GLuint framebuffer_ = 0;
+    GLuint renderbuffers_[2] = {0, 0};
     OSMesaContext context_ = nullptr;
     std::vector<unsigned char> buffer_;
 };
 
 }  // namespace
 
-std::unique_ptr<Context> createOffscreenContext(int width, int height) {
-    return std::make_unique<OffscreenContext>(width, height);
+std::unique_ptr<Context> createOffscreenContext(int width, int height, int samples) {
+    return std::make_unique<OffscreenContext>(width, height, samples);
 }
 
 }  // namespace nm::gl

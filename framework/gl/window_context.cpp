@@ -16,7 +16,7 @@ void* glfwProcAddress(const char* name) { return reinterpret_cast<void*>(glfwGet
 
 class GlfwWindow final : public Window {
 public:
-    GlfwWindow(int width, int height, const std::string& title) {
+    GlfwWindow(int width, int height, const std::string& title, int samples) {
         glfwSetErrorCallback([](int, const char* description) { lastError() = description; });
         if (!glfwInit()) throw Error("window: GLFW could not initialise (no display?): " + lastError());
         glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
@@ -24,6 +24,7 @@ public:
         glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
         glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
         glfwWindowHint(GLFW_DEPTH_BITS, 24);
+        glfwWindowHint(GLFW_SAMPLES, samples > 1 ? samples : 0);
         window_ = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
         if (!window_) {
             glfwTerminate();
@@ -72,6 +73,7 @@ public:
         return h;
     }
     void present() override { glfwSwapBuffers(window_); }
+    void bindDrawTarget() override { gl().BindFramebuffer(GL_FRAMEBUFFER, 0); }
 
     void setCallbacks(Callbacks callbacks) override { callbacks_ = std::move(callbacks); }
     void pollEvents() override { glfwPollEvents(); }
@@ -95,8 +97,8 @@ private:
 
 static_assert(Window::KeyEscape == GLFW_KEY_ESCAPE);
 
-std::unique_ptr<Window> createWindow(int width, int height, const std::string& title) {
-    return std::make_unique<GlfwWindow>(width, height, title);
+std::unique_ptr<Window> createWindow(int width, int height, const std::string& title, int samples) {
+    return std::make_unique<GlfwWindow>(width, height, title, samples);
 }
 
 }  // namespace nm::gl

@@ -338,6 +338,7 @@ void Renderer::render(const Camera& camera, const Lighting& lighting) {
     const auto& gl = r.gl;
     Program& p = *r.current;
     r.context.makeCurrent();
+    r.context.bindDrawTarget();
     const int w = r.context.width(), h = r.context.height();
     gl.Viewport(0, 0, w, h);
     gl.Enable(GL_DEPTH_TEST);

@@ -23,13 +23,15 @@ namespace {
 // Small, so the suite stays fast on llvmpipe with two cores.
 constexpr int kWidth = 256, kHeight = 192;
 
-// llvmpipe is deterministic (STACK.md pitfall 4), so the same Mesa gives identical images; the
-// slack allows another Mesa/LLVM to round differently on edges: a channel may differ by more than
-// 6/255 on at most 0.5% of pixels, and the mean difference must stay under 0.5/255.
-const nm::test::ImageTolerance kGoldenTolerance{6, 0.005, 0.5};
+// llvmpipe is deterministic (STACK.md pitfall 4): the same Mesa gives identical images, and CI runs
+// the same Debian 12 Mesa. The slack lets another Mesa/LLVM round edges differently: a channel may
+// differ by more than 4/255 on at most 0.2% of pixels, and the mean difference must stay under
+// 0.15/255 (uploading the procedural map at 8 instead of 16 bits already moves it by 0.23).
+const nm::test::ImageTolerance kGoldenTolerance{4, 0.002, 0.15};
 
 nm::gl::Context& sharedContext() {
-    static auto context = nm::gl::createOffscreenContext(kWidth, kHeight);
+    // 4 samples, as nmkit render uses by default.
+    static auto context = nm::gl::createOffscreenContext(kWidth, kHeight, 4);
     return *context;
 }
 
@@ -437,14 +439,16 @@ TEST(RenderWindow, FirstFrameMatchesTheOffscreenRender) {
     auto dir = nm::test::scratchDir();
     const auto shot = dir / "window.png";
     const std::string command = fmt::format(
-        "timeout 60 xvfb-run -a -s '-screen 0 640x480x24' '{}/nmkit' view --size {}x{} --frames 1 --screenshot '{}' "
+        "timeout 60 xvfb-run -a -s '-screen 0 640x480x24' '{}/nmkit' view --size {}x{} --samples 1 --frames 1 --screenshot '{}' "
         "> '{}' 2>&1",
         NMKIT_BIN_DIR, kWidth, kHeight, shot.string(), (dir / "log.txt").string());
     ASSERT_EQ(std::system(command.c_str()), 0) << command;
     const nm::Image window = nm::readImage(shot);
     // The viewer frames the bounding sphere (orbit-safe), so render the offscreen twin the same way.
+    // Without multisampling: Xvfb may offer no multisampled visual.
     const nm::render::Scene& scene = ringScene();
-    nm::render::Renderer renderer(sharedContext());
+    auto context = nm::gl::createOffscreenContext(kWidth, kHeight, 1);
+    nm::render::Renderer renderer(*context);
     renderer.setMesh(scene.mesh);
     renderer.setTexture("normal-map", *scene.normalMap);
     renderer.setEffect("object-space");

@@ -18,7 +18,7 @@ namespace {
 
 struct RenderOptions {
     std::string mesh, normalMap, effect, output;
-    int width = 1024, height = 768;
+    int width = 1024, height = 768, samples = 4;
     std::optional<float> yaw, pitch;
     nm::render::Lighting lighting;
 };
@@ -31,6 +31,8 @@ nm::ArgParser makeParser(const char* program, const char* summary, RenderOptions
                 [&](const std::string& v) { o.effect = v; })
         .option("--size", "WxH", "image size in pixels (default 1024x768)",
                 [&](const std::string& v) { nm::parseSize("--size", v, o.width, o.height); })
+        .option("--samples", "N", "multisample antialiasing samples per pixel (default 4, 1 = off)",
+                [&](const std::string& v) { o.samples = nm::parseInt("--samples", v, 1, 16); })
         .option("--yaw", "DEG", "orbit around the vertical axis (default: a three-quarter view)", [&](const std::string& v) { o.yaw = nm::parseFloat("--yaw", v); })
         .option("--pitch", "DEG", "orbit up (+) or down (-), within +-89 (default: from slightly above)",
                 [&](const std::string& v) { o.pitch = nm::parseFloat("--pitch", v); })
@@ -74,7 +76,7 @@ int renderWith(RenderOptions& o) {
         if (t.role == "normal-map" && !scene.normalMap)
             throw nm::Error(fmt::format("effect '{}' needs an object-space normal map: pass --normal-map IMG", effectName));
 
-    auto context = nm::gl::createOffscreenContext(o.width, o.height);
+    auto context = nm::gl::createOffscreenContext(o.width, o.height, o.samples);
     nm::render::Renderer renderer(*context);
     renderer.setMesh(scene.mesh);
     if (scene.normalMap) renderer.setTexture("normal-map", *scene.normalMap);

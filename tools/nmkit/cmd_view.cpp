@@ -21,7 +21,7 @@ namespace {
 
 int runView(int argc, char** argv) {
     std::string meshPath, normalMapPath, effect, screenshot;
-    int width = 1024, height = 768, frames = 0;
+    int width = 1024, height = 768, frames = 0, samples = 4;
     nm::ArgParser parser(argv[0], "Show a mesh in a window (default: the built-in procedural scene).\n"
                                   "Drag with the left button to orbit, wheel to zoom, 1 = gouraud, 2 = object-space, "
                                   "q / Esc = quit.");
@@ -30,6 +30,8 @@ int runView(int argc, char** argv) {
         .option("--effect", "NAME", "effect to start with", [&](const std::string& v) { effect = v; })
         .option("--size", "WxH", "window size (default 1024x768)",
                 [&](const std::string& v) { nm::parseSize("--size", v, width, height); })
+        .option("--samples", "N", "multisample antialiasing samples per pixel (default 4, 1 = off)",
+                [&](const std::string& v) { samples = nm::parseInt("--samples", v, 1, 16); })
         .option("--frames", "N", "quit after N frames (for scripted runs)",
                 [&](const std::string& v) { frames = nm::parseInt("--frames", v, 1, 1000000); })
         .option("--screenshot", "OUT", "write the first frame to an image", [&](const std::string& v) { screenshot = v; });
@@ -46,7 +48,7 @@ int runView(int argc, char** argv) {
     if (!normalMapPath.empty()) scene.normalMap = nm::readImage(normalMapPath);
     if (effect.empty()) effect = scene.defaultEffect();
 
-    auto window = nm::gl::createWindow(width, height, "nmkit view");
+    auto window = nm::gl::createWindow(width, height, "nmkit view", samples);
     nm::render::Renderer renderer(*window);
     renderer.setMesh(scene.mesh);
     if (scene.normalMap) renderer.setTexture("normal-map", *scene.normalMap);
