@@ -252,6 +252,38 @@ TEST(Effect, VariantDefinesOnlyItsFeatures) {
     EXPECT_NO_THROW(renderer.setEffect("gouraud", &none));
 }
 
+TEST(Renderer, ParametersAndVariantsReachTheShaders) {
+    // Without the SPECULAR variant, with a pure red diffuse colour and no ambient, every lit pixel
+    // is pure red scaled by N.L: green and blue stay exactly zero.
+    const nm::render::Scene& scene = ringScene();
+    nm::render::Renderer renderer(sharedContext());
+    renderer.setMesh(scene.mesh);
+    const std::set<std::string> noSpecular;
+    renderer.setEffect("gouraud", &noSpecular);
+    renderer.setParameter("uDiffuse", {1, 0, 0});
+    renderer.setParameter("uAmbient", {0, 0, 0});
+    nm::render::Lighting lighting;
+    lighting.background = {0, 0, 0};
+    const auto camera = nm::render::Camera::fit(scene.mesh, float(kWidth) / kHeight, 0, 0);
+    nm::Image image = renderer.renderImage(camera, lighting);
+    float maxRed = 0, maxOther = 0;
+    for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x) {
+            maxRed = std::max(maxRed, image.at(x, y)[0]);
+            maxOther = std::max({maxOther, image.at(x, y)[1], image.at(x, y)[2]});
+        }
+    EXPECT_GT(maxRed, 0.8f);
+    EXPECT_EQ(maxOther, 0.0f);
+    // With specular, highlights add white.
+    renderer.setEffect("gouraud");
+    image = renderer.renderImage(camera, lighting);
+    maxOther = 0;
+    for (float v : image.pixels) maxOther = std::max(maxOther, v);
+    EXPECT_GT(maxOther, 0.0f);
+    renderer.setParameter("uNoSuchThing", {1});
+    EXPECT_NE(errorOf([&] { renderer.checkInputs(); }).find("has no parameter 'uNoSuchThing'"), std::string::npos);
+}
+
 TEST(Effect, ObjectSpaceReadsOnlyPositionAndUv) {
     auto effect = nm::render::loadEffect(nm::render::defaultEffectsDir(), "object-space");
     const auto attributes = effect.attributesFor(effect.resolveFeatures());

@@ -111,6 +111,7 @@ int runView(int argc, char** argv) {
     window->setCallbacks(std::move(callbacks));
 
     std::printf("viewing %s with %s (%s)\n", scene.name.c_str(), effect.c_str(), window->description().c_str());
+    std::printf("drag: orbit, wheel: zoom, 1: gouraud, 2: object-space, q / Esc: quit\n");
     int frame = 0;
     while (!window->shouldClose()) {
         if (dirty || frames > 0) {
