@@ -516,3 +516,28 @@ TEST(RenderWindow, KeysSwitchEffectsAndQuit) {
     EXPECT_LT(one, two);
     EXPECT_LT(two, quit);
 }
+
+// ATI's sample data follows the core uv convention: CarNormalsWS.tga read top row first, sampled
+// with v = 0 at the bottom row, agrees with CarLow.nmf's own vertex normals; flipped, it does not.
+TEST(AtiData, CarObjectSpaceMapAgreesWithVertexNormalsWithVZeroAtTheBottom) {
+    NMKIT_REQUIRE_SHARED("ati/CarNormalsWS.tga");
+    const nm::render::Scene car = carScene();
+    const nm::Image& map = *car.normalMap;
+    auto meanDot = [&](bool flipV) {
+        double sum = 0;
+        for (std::size_t i = 0; i < car.mesh.vertexCount(); ++i) {
+            const glm::vec2 uv = car.mesh.uvs[i];
+            const float v = flipV ? 1.0f - uv.y : uv.y;
+            const int x = std::clamp(static_cast<int>(uv.x * map.width), 0, map.width - 1);
+            const int y = std::clamp(static_cast<int>((1.0f - v) * map.height), 0, map.height - 1);
+            const float* t = map.at(x, y);
+            const glm::vec3 n = glm::normalize(glm::vec3(t[0], t[1], t[2]) * 2.0f - 1.0f);
+            sum += glm::dot(n, glm::normalize(car.mesh.normals[i]));
+        }
+        return sum / static_cast<double>(car.mesh.vertexCount());
+    };
+    const double ours = meanDot(false), flipped = meanDot(true);
+    EXPECT_GT(ours, 0.9) << "flipped: " << flipped;
+    EXPECT_LT(flipped, 0.5) << "ours: " << ours;
+    std::printf("mean dot(map normal, vertex normal): %.3f with v = 0 at the bottom, %.3f flipped\n", ours, flipped);
+}
