@@ -4,6 +4,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "io/image.h"
 
@@ -56,10 +57,17 @@ public:
     struct Callbacks {
         std::function<void(int key)> onKey;                       // GLFW key code (ASCII for letters/digits)
         std::function<void(double dx, double dy)> onDrag;         // pointer motion with the left button held
+        // Pointer motion with any button held (MouseLeft/Middle/Right); called besides onDrag.
+        std::function<void(int button, double dx, double dy)> onButtonDrag;
         std::function<void(double offset)> onScroll;              // wheel
         std::function<void(int width, int height)> onResize;      // framebuffer size in pixels
+        std::function<void(const std::vector<std::string>& paths)> onDrop;  // files dropped on the window
     };
+    // GLFW's codes, so callers need no GLFW header.
     static constexpr int KeyEscape = 256;  // GLFW_KEY_ESCAPE
+    static constexpr int KeyRight = 262, KeyLeft = 263, KeyDown = 264, KeyUp = 265;
+    static constexpr int KeyF1 = 290;
+    static constexpr int MouseLeft = 0, MouseRight = 1, MouseMiddle = 2;
 
     virtual void setCallbacks(Callbacks callbacks) = 0;
     virtual void pollEvents() = 0;
@@ -68,6 +76,8 @@ public:
     virtual bool shouldClose() const = 0;
     virtual void requestClose() = 0;
     virtual void setTitle(const std::string& title) = 0;
+    // 1 = wait for vertical sync on present() (the default), 0 = present at once.
+    virtual void setSwapInterval(int interval) = 0;
 };
 
 // Throws nm::Error when there is no display or no suitable context. samples > 1 asks for a

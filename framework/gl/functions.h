@@ -15,6 +15,10 @@
     X(PFNGLENABLEPROC, Enable, glEnable)                                             \
     X(PFNGLDISABLEPROC, Disable, glDisable)                                          \
     X(PFNGLDEPTHFUNCPROC, DepthFunc, glDepthFunc)                                    \
+    X(PFNGLDEPTHMASKPROC, DepthMask, glDepthMask)                                    \
+    X(PFNGLBLENDFUNCPROC, BlendFunc, glBlendFunc)                                    \
+    X(PFNGLSCISSORPROC, Scissor, glScissor)                                          \
+    X(PFNGLBUFFERSUBDATAPROC, BufferSubData, glBufferSubData)                        \
     X(PFNGLVIEWPORTPROC, Viewport, glViewport)                                       \
     X(PFNGLCLEARCOLORPROC, ClearColor, glClearColor)                                 \
     X(PFNGLCLEARDEPTHPROC, ClearDepth, glClearDepth)                                 \
@@ -55,6 +59,7 @@
     X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray, glEnableVertexAttribArray) \
     X(PFNGLVERTEXATTRIBPOINTERPROC, VertexAttribPointer, glVertexAttribPointer)      \
     X(PFNGLDRAWELEMENTSPROC, DrawElements, glDrawElements)                           \
+    X(PFNGLDRAWARRAYSPROC, DrawArrays, glDrawArrays)                                 \
     X(PFNGLGENTEXTURESPROC, GenTextures, glGenTextures)                              \
     X(PFNGLDELETETEXTURESPROC, DeleteTextures, glDeleteTextures)                     \
     X(PFNGLBINDTEXTUREPROC, BindTexture, glBindTexture)                              \

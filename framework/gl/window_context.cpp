@@ -40,9 +40,14 @@ public:
         });
         glfwSetCursorPosCallback(window_, [](GLFWwindow* w, double x, double y) {
             auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
-            if (glfwGetMouseButton(w, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS && self->havePointer_ &&
-                self->callbacks_.onDrag)
-                self->callbacks_.onDrag(x - self->lastX_, y - self->lastY_);
+            if (self->havePointer_) {
+                const double dx = x - self->lastX_, dy = y - self->lastY_;
+                if (glfwGetMouseButton(w, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS && self->callbacks_.onDrag)
+                    self->callbacks_.onDrag(dx, dy);
+                for (int button : {GLFW_MOUSE_BUTTON_LEFT, GLFW_MOUSE_BUTTON_RIGHT, GLFW_MOUSE_BUTTON_MIDDLE})
+                    if (glfwGetMouseButton(w, button) == GLFW_PRESS && self->callbacks_.onButtonDrag)
+                        self->callbacks_.onButtonDrag(button, dx, dy);
+            }
             self->lastX_ = x;
             self->lastY_ = y;
             self->havePointer_ = true;
@@ -50,6 +55,10 @@ public:
         glfwSetScrollCallback(window_, [](GLFWwindow* w, double, double dy) {
             auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
             if (self->callbacks_.onScroll) self->callbacks_.onScroll(dy);
+        });
+        glfwSetDropCallback(window_, [](GLFWwindow* w, int count, const char** paths) {
+            auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
+            if (self->callbacks_.onDrop) self->callbacks_.onDrop(std::vector<std::string>(paths, paths + count));
         });
         glfwSetFramebufferSizeCallback(window_, [](GLFWwindow* w, int fw, int fh) {
             auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
@@ -81,6 +90,10 @@ public:
     bool shouldClose() const override { return glfwWindowShouldClose(window_); }
     void requestClose() override { glfwSetWindowShouldClose(window_, GLFW_TRUE); }
     void setTitle(const std::string& title) override { glfwSetWindowTitle(window_, title.c_str()); }
+    void setSwapInterval(int interval) override {
+        makeCurrent();
+        glfwSwapInterval(interval);
+    }
 
 private:
     static std::string& lastError() {
@@ -95,7 +108,11 @@ private:
 
 }  // namespace
 
-static_assert(Window::KeyEscape == GLFW_KEY_ESCAPE);
+static_assert(Window::KeyEscape == GLFW_KEY_ESCAPE && Window::KeyF1 == GLFW_KEY_F1);
+static_assert(Window::KeyRight == GLFW_KEY_RIGHT && Window::KeyLeft == GLFW_KEY_LEFT && Window::KeyDown == GLFW_KEY_DOWN &&
+              Window::KeyUp == GLFW_KEY_UP);
+static_assert(Window::MouseLeft == GLFW_MOUSE_BUTTON_LEFT && Window::MouseRight == GLFW_MOUSE_BUTTON_RIGHT &&
+              Window::MouseMiddle == GLFW_MOUSE_BUTTON_MIDDLE);
 
 std::unique_ptr<Window> createWindow(int width, int height, const std::string& title, int samples) {
     return std::make_unique<GlfwWindow>(width, height, title, samples);

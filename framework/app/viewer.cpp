@@ -1,0 +1,670 @@
+#include "app/viewer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "app/font.h"
+#include "app/overlay.h"
+#include "core/error.h"
+#include "core/path_util.h"
+#include "geometry/normals.h"
+#include "geometry/tangent_frames.h"
+#include "gl/context.h"
+#include "gl/functions.h"
+#include "io/mesh_io.h"
+#include "render/camera.h"
+#include "render/effect.h"
+#include "render/renderer.h"
+
+namespace nm::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+// Taken during static initialisation, i.e. as close to process start as this library gets.
+const Clock::time_point kProcessStart = Clock::now();
+
+using Window = gl::Window;
+
+const glm::vec3 kBackgrounds[] = {render::Lighting{}.background, {0.0f, 0.0f, 0.0f}, {1.0f, 1.0f, 1.0f},
+                                  {0.5f, 0.5f, 0.5f}};
+
+enum class Display { Lit, MapView, VertexLit };
+const char* displayName(Display d) {
+    switch (d) {
+        case Display::Lit: return "lit";
+        case Display::MapView: return "map view";
+        case Display::VertexLit: return "vertex-lit";
+    }
+    return "?";
+}
+
+constexpr const char* kHelp =
+    "1-9      choose effect\n"
+    "a        cycle lit / map view / vertex-lit\n"
+    "s        split: gouraud | normal mapped\n"
+    "w        wireframe\n"
+    "n        normals\n"
+    "t        tangents (red) binormals (green)\n"
+    "c        light to tangent space on/off\n"
+    "arrows   move the light\n"
+    "f        light follows the viewer on/off\n"
+    "b        background\n"
+    "r        reset view\n"
+    "l        load: drop a mesh or map file\n"
+    "o        text overlay on/off\n"
+    "p        screenshot (png)\n"
+    "h, f1    this help\n"
+    "q, esc   quit\n"
+    "\n"
+    "left drag: orbit   middle drag: pan\n"
+    "right drag or wheel: zoom";
+
+bool isImagePath(const std::filesystem::path& p) {
+    const std::string e = lowerExtension(p);
+    return e == ".png" || e == ".tga" || e == ".exr" || e == ".jpg" || e == ".jpeg" || e == ".tif" || e == ".tiff" ||
+           e == ".hdr";
+}
+
+std::string mapSummary(const std::map<std::string, Image>& maps) {
+    if (maps.empty()) return "none";
+    std::string s;
+    for (const auto& [role, image] : maps) s += fmt::format("{}{} {}x{}", s.empty() ? "" : ", ", role, image.width, image.height);
+    return s;
+}
+
+Image toRgb(const Image& rgba) {
+    Image rgb(rgba.width, rgba.height, 3);
+    for (std::size_t i = 0, n = static_cast<std::size_t>(rgba.width) * rgba.height; i < n; ++i)
+        for (int c = 0; c < 3; ++c) rgb.pixels[i * 3 + c] = rgba.pixels[i * rgba.channels + c];
+    return rgb;
+}
+
+}  // namespace
+
+SceneData SceneData::from(render::Scene scene) {
+    SceneData d;
+    d.name = std::move(scene.name);
+    d.mesh = std::move(scene.mesh);
+    if (scene.normalMap) d.maps["normal-map"] = std::move(*scene.normalMap);
+    d.yawDeg = scene.defaultYawDeg;
+    d.pitchDeg = scene.defaultPitchDeg;
+    return d;
+}
+
+const std::vector<EffectSlot>& effectSlots() {
+    static const std::vector<EffectSlot> slots = {
+        {'1', "gouraud", "Gouraud: per-vertex lighting"},
+        {'2', "object-space", "object-space normal map"},
+        {'3', "tangent-space", "tangent space, light per vertex (the article)"},
+        {'4', "tangent-space-pixel", "tangent space, per-pixel TBN"},
+        {'5', "detail", "tangent space + tiled detail maps"},
+        {'6', "occlusion", "tangent space + occlusion"},
+        {'7', "bent-normal", "bent normals + diffuse environment"},
+        {'8', "subsurface", "texture-space subsurface scattering"},
+        {'9', "", "(unbound)"},
+    };
+    return slots;
+}
+
+std::pair<std::string, std::filesystem::path> parseMapArgument(const std::string& text) {
+    if (const auto eq = text.find('='); eq != std::string::npos && eq > 0) return {text.substr(0, eq), text.substr(eq + 1)};
+    return {"normal-map", text};
+}
+
+SceneData loadScene(const std::string& meshPath, const std::vector<std::string>& maps) {
+    SceneData scene;
+    scene.name = meshPath;
+    scene.mesh = readMesh(meshPath);
+    if (!scene.mesh.hasNormals()) computeSmoothNormals(scene.mesh);  // per-vertex lighting needs them
+    for (const auto& m : maps) {
+        auto [role, path] = parseMapArgument(m);
+        scene.maps[role] = readImage(path);
+    }
+    return scene;
+}
+
+void addViewerOptions(ArgParser& p, ViewerOptions& o) {
+    p.option("--effect", "NAME", "effect to start with (default: the scene's best)", [&](const std::string& v) { o.effect = v; })
+        .option("--size", "WxH", "window size (default 1024x768)", [&](const std::string& v) { parseSize("--size", v, o.width, o.height); })
+        .option("--samples", "N", "multisample antialiasing samples per pixel (default 4, 1 = off)",
+                [&](const std::string& v) { o.samples = parseInt("--samples", v, 1, 16); })
+        .option("--frames", "N", "quit after N frames (scripted runs)", [&](const std::string& v) { o.frames = parseInt("--frames", v, 1, 1000000); })
+        .option("--keys", "LIST", "keys to press, one per frame after the first, e.g. \"2 s w\"", [&](const std::string& v) {
+            std::istringstream in(v);
+            for (std::string k; in >> k;) keyCode(k);  // reject bad names now
+            o.keys = v;
+        })
+        .option("--screenshot", "OUT", "write the last frame of a scripted run (else the first) to an image",
+                [&](const std::string& v) { o.screenshot = v; })
+        .flag("--offscreen", "render offscreen (OSMesa, no window, no input); implies --frames 1", &o.offscreen)
+        .flag("--split", "start in split screen (gouraud left, normal mapped right)", &o.split)
+        .flag("--tight", "frame the first view tightly, exactly like nmkit render", &o.tight);
+    p.flag("--no-overlay", "hide the text overlay (o toggles it)", &o.noOverlay)
+        .flag("--no-vsync", "present without waiting for vertical sync", &o.noVsync);
+}
+
+int keyCode(const std::string& name) {
+    std::string n = name;
+    std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (n.size() == 1 && std::isalnum(static_cast<unsigned char>(n[0]))) return std::toupper(static_cast<unsigned char>(n[0]));
+    if (n == "esc" || n == "escape") return Window::KeyEscape;
+    if (n == "f1") return Window::KeyF1;
+    if (n == "left") return Window::KeyLeft;
+    if (n == "right") return Window::KeyRight;
+    if (n == "up") return Window::KeyUp;
+    if (n == "down") return Window::KeyDown;
+    throw Error(fmt::format("--keys: unknown key '{}' (expected a letter, a digit, esc, f1, left, right, up or down)", name));
+}
+
+std::string keyName(int key) {
+    if (key >= 'A' && key <= 'Z') return std::string(1, static_cast<char>(key - 'A' + 'a'));
+    if (key >= '0' && key <= '9') return std::string(1, static_cast<char>(key));
+    switch (key) {
+        case Window::KeyEscape: return "Esc";
+        case Window::KeyF1: return "F1";
+        case Window::KeyLeft: return "left";
+        case Window::KeyRight: return "right";
+        case Window::KeyUp: return "up";
+        case Window::KeyDown: return "down";
+        default: return fmt::format("#{}", key);
+    }
+}
+
+struct Viewer::Impl {
+    SceneData scene;
+    ViewerOptions options;
+    std::unique_ptr<gl::Context> context;
+    Window* window = nullptr;  // null when offscreen
+    std::unique_ptr<render::Renderer> renderer;
+    std::unique_ptr<Overlay> overlay;
+    std::filesystem::path effectsDir = render::defaultEffectsDir();
+
+    std::string effect;             // the chosen effect (1..9)
+    std::set<std::string> features; // its variant
+    Display display = Display::Lit;
+    bool split = false, wireframe = false, normals = false, tangents = false, help = false, showOverlay = true;
+    bool followLight = true;
+    int background = 0;
+    render::Camera camera, home;
+    render::Lighting lighting;
+    glm::vec3 lightWorld{0.0f, 0.0f, 1.0f};  // used when the light does not follow the viewer
+    int wireframeSet = -1, normalSet = -1, tangentSet = -1, binormalSet = -1;
+    bool linesDirty = true;
+    std::string mapShown;           // role of the map in the map view
+    bool dirty = true, quit = false, screenshotRequested = false;
+    int screenshotCount = 0;
+    double lastFrameMs = 0.0;
+    std::vector<int> scriptedKeys;
+
+    void zoom(float steps) {
+        camera.distance = std::clamp(camera.distance * std::pow(0.9f, steps), home.distance * 0.05f, home.distance * 5.0f);
+        camera.nearPlane = camera.distance * 0.01f;
+        camera.farPlane = camera.distance + 3.0f * home.distance;
+    }
+
+    void say(const std::string& line) {
+        std::printf("%s\n", line.c_str());
+        std::fflush(stdout);
+    }
+
+    float aspect() const {
+        return static_cast<float>(context->width()) / static_cast<float>(std::max(context->height(), 1));
+    }
+
+    void frameView() {
+        const float a = static_cast<float>(options.width) / static_cast<float>(options.height);
+        home = options.tight ? render::Camera::fit(scene.mesh, a, scene.yawDeg, scene.pitchDeg)
+                             : render::Camera::framing(scene.mesh, a, scene.yawDeg, scene.pitchDeg);
+        camera = home;
+    }
+
+    // Why `name` cannot be shown now (empty = it can).
+    std::string missingFor(const std::string& name) {
+        const auto available = render::availableEffects(effectsDir);
+        if (std::find(available.begin(), available.end(), name) == available.end()) {
+            std::string list;
+            for (const auto& e : available) list += (list.empty() ? "" : ", ") + e;
+            return fmt::format("effect '{}' is not available yet (effects/ has {})", name, list);
+        }
+        const auto description = render::loadEffect(effectsDir, name);
+        const auto variant = description.resolveFeatures();
+        std::string missing;
+        for (const auto& t : description.texturesFor(variant))
+            if (!scene.maps.count(t.role)) missing += (missing.empty() ? "" : ", ") + t.role;
+        if (!missing.empty()) return fmt::format("effect '{}' needs the {} map, which this scene lacks", name, missing);
+        for (auto a : description.attributesFor(variant))
+            if (a == render::Attribute::Uv && !scene.mesh.hasUvs())
+                return fmt::format("effect '{}' needs uvs, which this mesh lacks", name);
+        return {};
+    }
+
+    // Tangent frames are made the first time a variant reads them (it may split vertices).
+    void ensureAttributesFor(const std::string& name, const std::set<std::string>* variant) {
+        const auto description = render::loadEffect(effectsDir, name);
+        for (auto a : description.attributesFor(description.resolveFeatures(variant)))
+            if ((a == render::Attribute::Tangent || a == render::Attribute::Binormal) && !scene.mesh.hasTangentFrames() &&
+                scene.mesh.hasUvs()) {
+                computeTangentFrames(scene.mesh);
+                renderer->setMesh(scene.mesh);
+                linesDirty = true;
+                say(fmt::format("tangent frames computed ({} vertices)", scene.mesh.vertexCount()));
+            }
+    }
+
+    void useEffect(const std::string& name, const std::set<std::string>* variant = nullptr) {
+        ensureAttributesFor(name, variant);
+        renderer->setEffect(name, variant);
+        renderer->checkInputs();
+    }
+
+    // Chooses effect `name` or says why not and keeps the current one.
+    bool chooseEffect(const std::string& name, const std::string& prefix) {
+        if (const std::string why = missingFor(name); !why.empty()) {
+            say(fmt::format("{}: {}; staying with {}", prefix, why, effect));
+            return false;
+        }
+        useEffect(name);
+        effect = name;
+        features = renderer->features();
+        if (display == Display::VertexLit) display = Display::Lit;
+        say(fmt::format("{}: effect {}", prefix, effect));
+        updateTitle();
+        return true;
+    }
+
+    // The best normal-mapped effect the scene can show (right half of the split screen).
+    std::string normalMappedEffect() const {
+        if (effect != "gouraud") return effect;
+        for (const auto& slot : effectSlots())
+            if (!slot.effect.empty() && slot.effect != "gouraud" && const_cast<Impl*>(this)->missingFor(slot.effect).empty())
+                return slot.effect;
+        return "gouraud";
+    }
+
+    std::string bestEffect() {
+        for (auto it = effectSlots().rbegin(); it != effectSlots().rend(); ++it)
+            if (!it->effect.empty() && (it->effect == "object-space" || it->effect == "gouraud" ||
+                                        it->effect.rfind("tangent-space", 0) == 0) &&
+                missingFor(it->effect).empty())
+                return it->effect;
+        return "gouraud";
+    }
+
+    void updateTitle() {
+        if (window) window->setTitle(fmt::format("{} - {} - {}", options.title, scene.name, effect));
+    }
+
+    void rebuildLines() {
+        overlay->clearLineSets();
+        const float length = 0.04f * scene.mesh.bounds().radius();
+        wireframeSet = overlay->addLineSet(wireframeLines(scene.mesh));
+        normalSet = overlay->addLineSet(vertexVectorLines(scene.mesh, VertexVector::Normal, length));
+        tangentSet = overlay->addLineSet(vertexVectorLines(scene.mesh, VertexVector::Tangent, length));
+        binormalSet = overlay->addLineSet(vertexVectorLines(scene.mesh, VertexVector::Binormal, length));
+        linesDirty = false;
+    }
+
+    std::string onOff(bool v) { return v ? "on" : "off"; }
+
+    void moveLight(float yawDeg, float pitchDeg) {
+        const glm::mat3 view(camera.view());
+        glm::vec3 l = followLight ? lighting.toLightView : view * lightWorld;
+        const glm::mat4 r = glm::rotate(glm::mat4(1.0f), glm::radians(yawDeg), glm::vec3(0, 1, 0)) *
+                            glm::rotate(glm::mat4(1.0f), glm::radians(pitchDeg), glm::vec3(-1, 0, 0));
+        l = glm::normalize(glm::mat3(r) * l);
+        if (followLight) lighting.toLightView = l;
+        else lightWorld = glm::transpose(view) * l;
+    }
+
+    void handleKey(int key) {
+        const std::string prefix = "key " + keyName(key);
+        switch (key) {
+            case '1': case '2': case '3': case '4': case '5': case '6': case '7': case '8': case '9': {
+                const EffectSlot& slot = effectSlots()[static_cast<std::size_t>(key - '1')];
+                if (slot.effect.empty()) say(fmt::format("{}: no effect on this key; staying with {}", prefix, effect));
+                else chooseEffect(slot.effect, prefix);
+                break;
+            }
+            case 'A': {
+                Display next = display == Display::Lit ? Display::MapView
+                               : display == Display::MapView ? Display::VertexLit : Display::Lit;
+                if (next == Display::MapView && !showMapFor(effect)) {
+                    say(fmt::format("{}: no map to view; skipping map view", prefix));
+                    next = Display::VertexLit;
+                }
+                display = next;
+                say(fmt::format("{}: display {}{}", prefix, displayName(display),
+                                display == Display::MapView ? " (" + mapShown + ")" : ""));
+                break;
+            }
+            case 'W': say(fmt::format("{}: wireframe {}", prefix, onOff(wireframe = !wireframe))); break;
+            case 'N': say(fmt::format("{}: normals {}", prefix, onOff(normals = !normals))); break;
+            case 'T':
+                tangents = !tangents;
+                if (tangents && !scene.mesh.hasTangentFrames()) {
+                    if (scene.mesh.hasUvs()) {
+                        computeTangentFrames(scene.mesh);
+                        renderer->setMesh(scene.mesh);
+                        linesDirty = true;
+                    } else {
+                        say(fmt::format("{}: the mesh has no uvs, so no tangent frames; tangents off", prefix));
+                        tangents = false;
+                        break;
+                    }
+                }
+                say(fmt::format("{}: tangents and binormals {}", prefix, onOff(tangents)));
+                break;
+            case 'C': {
+                // The feature of the current effect that moves the light into tangent space.
+                const auto description = render::loadEffect(effectsDir, effect);
+                const render::EffectDescription::Feature* toggle = nullptr;
+                for (const auto& f : description.features)
+                    if (f.name.find("light") != std::string::npos || f.name.find("tangent") != std::string::npos) toggle = &f;
+                if (!toggle) {
+                    say(fmt::format("{}: effect {} has no light-to-tangent-space switch", prefix, effect));
+                    break;
+                }
+                std::set<std::string> next = features;
+                const bool on = !next.count(toggle->name);
+                if (on) next.insert(toggle->name);
+                else next.erase(toggle->name);
+                useEffect(effect, &next);
+                features = renderer->features();
+                say(fmt::format("{}: {} {}", prefix, toggle->name, onOff(on)));
+                break;
+            }
+            case Window::KeyLeft: moveLight(-10, 0); say(prefix + ": light left"); break;
+            case Window::KeyRight: moveLight(10, 0); say(prefix + ": light right"); break;
+            case Window::KeyUp: moveLight(0, 10); say(prefix + ": light up"); break;
+            case Window::KeyDown: moveLight(0, -10); say(prefix + ": light down"); break;
+            case 'F':
+                followLight = !followLight;
+                if (!followLight) lightWorld = glm::transpose(glm::mat3(camera.view())) * lighting.toLightView;
+                else lighting.toLightView = glm::normalize(glm::mat3(camera.view()) * lightWorld);
+                say(fmt::format("{}: light {}", prefix, followLight ? "follows the viewer" : "fixed in the scene"));
+                break;
+            case 'B':
+                background = (background + 1) % static_cast<int>(std::size(kBackgrounds));
+                lighting.background = kBackgrounds[background];
+                say(fmt::format("{}: background {:.2f},{:.2f},{:.2f}", prefix, lighting.background.x, lighting.background.y,
+                                lighting.background.z));
+                break;
+            case 'R':
+                camera = home;
+                say(prefix + ": view reset");
+                break;
+            case 'L': say(prefix + ": drop a mesh (.obj, .nmf, ...) or a map ([ROLE=]image) on the window to load it"); break;
+            case 'S':
+                split = !split;
+                say(fmt::format("{}: split screen {}{}", prefix, onOff(split),
+                                split ? fmt::format(" (gouraud | {})", normalMappedEffect()) : ""));
+                break;
+            case 'P': screenshotRequested = true; break;  // the frame loop writes it and says so
+            case 'O': say(fmt::format("{}: text overlay {}", prefix, onOff(showOverlay = !showOverlay))); break;
+            case 'H':
+            case Window::KeyF1: say(fmt::format("{}: help {}", prefix, onOff(help = !help))); break;
+            case 'Q':
+            case Window::KeyEscape:
+                say(prefix + ": quit");
+                quit = true;
+                if (window) window->requestClose();
+                break;
+            default: return;  // unbound keys stay silent
+        }
+        dirty = true;
+    }
+
+    bool showMapFor(const std::string& name) {
+        std::string role;
+        const auto description = render::loadEffect(effectsDir, name);
+        for (const auto& t : description.texturesFor(features.empty() ? description.resolveFeatures() : features))
+            if (scene.maps.count(t.role)) {
+                role = t.role;
+                break;
+            }
+        if (role.empty() && !scene.maps.empty()) role = scene.maps.begin()->first;
+        if (role.empty()) return false;
+        if (role != mapShown) overlay->setImage(scene.maps.at(role));
+        mapShown = role;
+        return true;
+    }
+
+    void onDrop(const std::vector<std::string>& paths) {
+        for (const auto& text : paths) {
+            try {
+                auto [role, path] = parseMapArgument(text);
+                if (isImagePath(path)) {
+                    scene.maps[role] = readImage(path);
+                    renderer->setTexture(role, scene.maps[role]);
+                    if (role == mapShown) mapShown.clear();
+                    say(fmt::format("drop: {} loaded as {} ({}x{})", path.string(), role, scene.maps[role].width,
+                                    scene.maps[role].height));
+                } else {
+                    SceneData loaded = loadScene(text, {});
+                    loaded.maps = std::move(scene.maps);
+                    scene = std::move(loaded);
+                    renderer->setMesh(scene.mesh);
+                    frameView();
+                    linesDirty = true;
+                    say(fmt::format("drop: mesh {} loaded ({} triangles)", text, scene.mesh.triangleCount()));
+                    if (!missingFor(effect).empty()) chooseEffect("gouraud", "drop");
+                    else useEffect(effect, &features);
+                }
+            } catch (const Error& e) {
+                say(fmt::format("drop: error: {}", e.what()));
+            }
+        }
+        dirty = true;
+    }
+
+    void drawScene() {
+        const auto& gl = context->gl();
+        const int w = context->width(), h = context->height();
+        if (!followLight) lighting.toLightView = glm::normalize(glm::mat3(camera.view()) * lightWorld);
+        if (split) {
+            // The article's figure: one view, the left half per-vertex lit, the right half normal mapped.
+            const int half = w / 2;
+            gl.Enable(GL_SCISSOR_TEST);
+            gl.Scissor(0, 0, half, h);
+            useEffect("gouraud");
+            renderer->render(camera, lighting);
+            gl.Scissor(half, 0, w - half, h);
+            const std::string right = normalMappedEffect();
+            useEffect(right, right == effect ? &features : nullptr);
+            renderer->render(camera, lighting);
+            gl.Disable(GL_SCISSOR_TEST);
+            useEffect(effect, &features);
+            overlay->rect(static_cast<float>(half) - 1.0f, 0, 2.0f, static_cast<float>(h), {1.0f, 1.0f, 1.0f, 0.8f});
+            overlay->flush();
+        } else if (display == Display::VertexLit) {
+            useEffect("gouraud");
+            renderer->render(camera, lighting);
+            useEffect(effect, &features);
+        } else {
+            renderer->render(camera, lighting);
+        }
+        if (linesDirty) rebuildLines();
+        const glm::mat4 mvp = camera.projection(aspect()) * camera.view();
+        if (wireframe) overlay->drawLines(wireframeSet, mvp, {0.95f, 0.95f, 0.95f, 1.0f});
+        if (normals) overlay->drawLines(normalSet, mvp, {0.3f, 0.5f, 1.0f, 1.0f});
+        if (tangents) {
+            overlay->drawLines(tangentSet, mvp, {1.0f, 0.25f, 0.2f, 1.0f});
+            overlay->drawLines(binormalSet, mvp, {0.3f, 1.0f, 0.3f, 1.0f});
+        }
+        if (display == Display::MapView && !mapShown.empty()) {
+            const Image& map = scene.maps.at(mapShown);
+            const float scale = std::min(static_cast<float>(w) / map.width, static_cast<float>(h) / map.height);
+            const float mw = map.width * scale, mh = map.height * scale;
+            overlay->rect(0, 0, static_cast<float>(w), static_cast<float>(h), glm::vec4(lighting.background, 1.0f));
+            overlay->image((w - mw) / 2, (h - mh) / 2, mw, mh);
+        }
+        drawText(w, h);
+        overlay->flush();
+    }
+
+    void drawText(int w, int h) {
+        const int scale = h >= 600 ? 2 : 1;
+        const glm::vec4 panel{0.0f, 0.0f, 0.0f, 0.55f}, ink{1.0f, 1.0f, 0.85f, 1.0f};
+        if (showOverlay) {
+            std::string what = display == Display::Lit ? effect : display == Display::VertexLit ? "gouraud (vertex-lit)"
+                                                                                               : "map view: " + mapShown;
+            if (split) what = "split: gouraud | " + normalMappedEffect();
+            const std::string text = fmt::format("effect: {}\ntriangles: {}\nmaps: {}\nframe: {:.1f} ms\nh: help", what,
+                                                 scene.mesh.triangleCount(), mapSummary(scene.maps), lastFrameMs);
+            const float pad = 4.0f * scale;
+            overlay->rect(0, 0, BitmapFont::textWidth(text) * scale + 2 * pad, BitmapFont::textHeight(text) * scale + 2 * pad,
+                          panel);
+            overlay->text(pad, pad, text, ink, scale);
+        }
+        if (help) {
+            const float tw = static_cast<float>(BitmapFont::textWidth(kHelp) * scale);
+            const float th = static_cast<float>(BitmapFont::textHeight(kHelp) * scale);
+            const float x = std::max(0.0f, (w - tw) / 2), y = std::max(0.0f, (h - th) / 2), pad = 8.0f * scale;
+            overlay->rect(x - pad, y - pad, tw + 2 * pad, th + 2 * pad, {0.0f, 0.0f, 0.0f, 0.75f});
+            overlay->text(x, y, kHelp, ink, scale);
+        }
+    }
+
+    void writeScreenshot(const std::filesystem::path& path) {
+        writeImage(path, toRgb(context->readback()));
+    }
+};
+
+Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<Impl>()) {
+    Impl& r = *impl_;
+    r.scene = std::move(scene);
+    r.options = std::move(options);
+    if (r.options.offscreen && r.options.frames == 0) r.options.frames = 1;
+    std::vector<int> scripted;
+    {
+        std::istringstream in(r.options.keys);
+        for (std::string k; in >> k;) scripted.push_back(keyCode(k));
+    }
+    if (!scripted.empty()) r.options.frames = std::max(r.options.frames, static_cast<int>(scripted.size()) + 1);
+    validate(r.scene.mesh, r.scene.name);
+    if (!r.options.effect.empty()) render::loadEffect(r.effectsDir, r.options.effect);  // a misspelt name fails first
+
+    if (r.options.offscreen) {
+        r.context = gl::createOffscreenContext(r.options.width, r.options.height, r.options.samples);
+    } else {
+        auto window = gl::createWindow(r.options.width, r.options.height, r.options.title, r.options.samples);
+        r.window = window.get();
+        r.context = std::move(window);
+        r.window->setSwapInterval(r.options.noVsync ? 0 : 1);
+    }
+    r.renderer = std::make_unique<render::Renderer>(*r.context, r.effectsDir);
+    r.overlay = std::make_unique<Overlay>(*r.context);
+    r.renderer->setMesh(r.scene.mesh);
+    for (const auto& [role, image] : r.scene.maps) r.renderer->setTexture(role, image);
+    r.showOverlay = !r.options.noOverlay;
+    r.split = r.options.split;
+    r.frameView();
+
+    const std::string start = r.options.effect.empty() ? r.bestEffect() : r.options.effect;
+    if (const std::string why = r.missingFor(start); !why.empty()) throw Error(why);
+    r.useEffect(start);
+    r.effect = start;
+    r.features = r.renderer->features();
+    r.updateTitle();
+    r.scriptedKeys = std::move(scripted);
+
+    if (r.window) {
+        Window::Callbacks callbacks;
+        callbacks.onKey = [this](int key) { impl_->handleKey(key); };
+        callbacks.onButtonDrag = [this](int button, double dx, double dy) {
+            Impl& v = *impl_;
+            if (button == Window::MouseLeft) {
+                v.camera.orbit(static_cast<float>(-dx) * 0.4f, static_cast<float>(dy) * 0.4f);
+            } else if (button == Window::MouseMiddle) {
+                const glm::mat4 view = v.camera.view();
+                const glm::vec3 right(view[0][0], view[1][0], view[2][0]), up(view[0][1], view[1][1], view[2][1]);
+                const float perPixel = 2.0f * v.camera.distance * std::tan(glm::radians(v.camera.fovYDeg) * 0.5f) /
+                                       static_cast<float>(std::max(v.context->height(), 1));
+                v.camera.target += (static_cast<float>(-dx) * right + static_cast<float>(dy) * up) * perPixel;
+            } else if (button == Window::MouseRight) {
+                v.zoom(static_cast<float>(-dy) * 0.05f);
+            }
+            v.dirty = true;
+        };
+        callbacks.onScroll = [this](double offset) {
+            impl_->zoom(static_cast<float>(offset));
+            impl_->dirty = true;
+        };
+        callbacks.onResize = [this](int, int) { impl_->dirty = true; };
+        callbacks.onDrop = [this](const std::vector<std::string>& paths) { impl_->onDrop(paths); };
+        r.window->setCallbacks(std::move(callbacks));
+    }
+}
+
+Viewer::~Viewer() = default;
+
+void Viewer::handleKey(int key) { impl_->handleKey(key); }
+
+int Viewer::run() {
+    Impl& r = *impl_;
+    r.say(fmt::format("viewing {} with {} ({})", r.scene.name, r.effect, r.context->description()));
+    int frame = 0;
+    std::size_t nextKey = 0;
+    const int frames = r.options.frames;
+    while (!r.quit && !(r.window && r.window->shouldClose())) {
+        if (frame > 0 && nextKey < r.scriptedKeys.size()) r.handleKey(r.scriptedKeys[nextKey++]);
+        if (r.quit) break;
+        if (r.dirty || frames > 0 || r.screenshotRequested) {
+            const auto t0 = Clock::now();
+            r.drawScene();
+            const bool last = frames > 0 && frame + 1 >= frames;
+            const bool scriptShot = !r.options.screenshot.empty() && (frames > 0 ? last : frame == 0);
+            // A window's back buffer is read before present() (a swap leaves it undefined), an
+            // offscreen one after (present() resolves the samples).
+            auto shots = [&] {
+                if (scriptShot) {
+                    r.writeScreenshot(r.options.screenshot);
+                    r.say(fmt::format("wrote {}", r.options.screenshot));
+                }
+                if (r.screenshotRequested) {
+                    const std::string name = fmt::format("nmkit-view-{:03}.png", ++r.screenshotCount);
+                    r.writeScreenshot(name);
+                    r.say(fmt::format("key p: wrote {}", name));
+                    r.screenshotRequested = false;
+                }
+            };
+            if (r.window) shots();
+            r.context->present();
+            if (!r.window) shots();
+            r.lastFrameMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+            r.dirty = false;
+            if (++frame == 1)
+                r.say(fmt::format("first frame after {:.3f} s ({}x{}, effect {})",
+                                  std::chrono::duration<double>(Clock::now() - kProcessStart).count(),
+                                  r.context->width(), r.context->height(), r.effect));
+            if (last) break;
+        }
+        if (!r.window) continue;
+        if (frames > 0) r.window->pollEvents();
+        else r.window->waitEvents(0.1);
+    }
+    return 0;
+}
+
+int runViewerMain(int argc, char** argv, const std::string& summary, ViewerOptions defaults,
+                  const std::function<SceneData()>& makeScene) {
+    try {
+        ViewerOptions options = std::move(defaults);
+        ArgParser parser(argv[0], summary);
+        addViewerOptions(parser, options);
+        if (!parser.parse(argc, argv)) return 0;
+        Viewer viewer(makeScene(), options);
+        return viewer.run();
+    } catch (const Error& e) {
+        std::fprintf(stderr, "error: %s\n", e.what());
+        return 1;
+    }
+}
+
+}  // namespace nm::app

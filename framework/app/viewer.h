@@ -1,0 +1,89 @@
+#pragma once
+// The interactive viewer every demo and `nmkit view` run on: owns the window (or an offscreen
+// context for headless runs), the loop, input, key bindings and the overlay.
+//
+// Scripted runs: --frames N renders N frames and quits; --keys "2 s" applies one key per frame
+// after the first; --screenshot PATH writes the last frame. After the first frame it prints
+// "first frame after S s ..." on stdout. Every key action prints one line starting "key NAME:".
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/args.h"
+#include "core/mesh.h"
+#include "io/image.h"
+#include "render/scene.h"
+
+namespace nm::app {
+
+// A mesh and its maps by texture role (the roles effects declare, e.g. "normal-map").
+struct SceneData {
+    std::string name;
+    Mesh mesh;
+    std::map<std::string, Image> maps;
+    float yawDeg = 50.0f;
+    float pitchDeg = 20.0f;
+
+    static SceneData from(render::Scene scene);
+};
+
+struct ViewerOptions {
+    int width = 1024, height = 768, samples = 4;
+    int frames = 0;            // > 0: quit after this many frames
+    std::string screenshot;    // written after the last frame of a scripted run (else the first)
+    std::string keys;          // scripted keys, space separated ("2 s w", "esc", "f1", "left")
+    std::string effect;        // starting effect (default: the scene's best)
+    bool offscreen = false;    // OSMesa instead of a window: no input, implies --frames 1
+    bool noVsync = false;      // present without waiting for vertical sync
+    bool noOverlay = false;    // hide the text overlay
+    bool tight = false;        // frame like `nmkit render` (no orbit-safe margin)
+    bool split = false;        // start in split screen
+    std::string title = "nmkit view";
+};
+
+// Adds the options above to a command line (shared by `nmkit view` and the demos).
+void addViewerOptions(ArgParser& parser, ViewerOptions& options);
+
+// "ROLE=PATH" or PATH (role guessed from the file name, "normal-map" by default).
+std::pair<std::string, std::filesystem::path> parseMapArgument(const std::string& text);
+// Reads a mesh (smooth normals when it has none) and its maps.
+SceneData loadScene(const std::string& meshPath, const std::vector<std::string>& maps);
+
+// The effect each number key chooses (1..9; empty name = unbound).
+struct EffectSlot {
+    int key;
+    std::string effect;
+    std::string label;
+};
+const std::vector<EffectSlot>& effectSlots();
+
+class Viewer {
+public:
+    Viewer(SceneData scene, ViewerOptions options);
+    ~Viewer();
+    Viewer(const Viewer&) = delete;
+    Viewer& operator=(const Viewer&) = delete;
+
+    // Runs the loop until quit or the scripted frames are done; returns the exit status.
+    int run();
+    // One key action (GLFW key codes: 'A'..'Z', '0'..'9', gl::Window::Key*). Prints one line.
+    void handleKey(int key);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// Key names as --keys takes them ("a", "1", "esc", "f1", "left", ...) to key codes; throws nm::Error.
+int keyCode(const std::string& name);
+std::string keyName(int key);
+
+// Entry point for thin programs: parses the viewer options, calls `makeScene`, runs the viewer and
+// turns nm::Error into "error: ..." with exit status 1.
+int runViewerMain(int argc, char** argv, const std::string& summary, ViewerOptions defaults,
+                  const std::function<SceneData()>& makeScene);
+
+}  // namespace nm::app
