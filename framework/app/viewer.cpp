@@ -225,7 +225,7 @@ struct Viewer::Impl {
     }
 
     // Why `name` cannot be shown now (empty = it can).
-    std::string missingFor(const std::string& name) {
+    std::string missingFor(const std::string& name) const {
         const auto available = render::availableEffects(effectsDir);
         if (std::find(available.begin(), available.end(), name) == available.end()) {
             std::string list;
@@ -280,9 +280,10 @@ struct Viewer::Impl {
 
     // The best normal-mapped effect the scene can show (right half of the split screen).
     std::string normalMappedEffect() const {
-        if (effect != "gouraud") return effect;
+        if (!options.splitRight.empty()) return options.splitRight;
+        if (effect != options.splitLeft) return effect;
         for (const auto& slot : effectSlots())
-            if (!slot.effect.empty() && slot.effect != "gouraud" && const_cast<Impl*>(this)->missingFor(slot.effect).empty())
+            if (!slot.effect.empty() && slot.effect != options.splitLeft && missingFor(slot.effect).empty())
                 return slot.effect;
         return "gouraud";
     }
@@ -339,6 +340,7 @@ struct Viewer::Impl {
                     next = Display::VertexLit;
                 }
                 display = next;
+                if (display != Display::Lit) split = false;
                 say(fmt::format("{}: display {}{}", prefix, displayName(display),
                                 display == Display::MapView ? " (" + mapShown + ")" : ""));
                 break;
@@ -402,8 +404,9 @@ struct Viewer::Impl {
             case 'L': say(prefix + ": drop a mesh (.obj, .nmf, ...) or a map ([ROLE=]image) on the window to load it"); break;
             case 'S':
                 split = !split;
+                if (split) display = Display::Lit;  // the split screen shows two lit halves
                 say(fmt::format("{}: split screen {}{}", prefix, onOff(split),
-                                split ? fmt::format(" (gouraud | {})", normalMappedEffect()) : ""));
+                                split ? fmt::format(" ({} | {})", options.splitLeft, normalMappedEffect()) : ""));
                 break;
             case 'P': screenshotRequested = true; break;  // the frame loop writes it and says so
             case 'O': say(fmt::format("{}: text overlay {}", prefix, onOff(showOverlay = !showOverlay))); break;
@@ -472,7 +475,7 @@ struct Viewer::Impl {
             const int half = w / 2;
             gl.Enable(GL_SCISSOR_TEST);
             gl.Scissor(0, 0, half, h);
-            useEffect("gouraud");
+            useEffect(options.splitLeft);
             renderer->render(camera, lighting);
             gl.Scissor(half, 0, w - half, h);
             const std::string right = normalMappedEffect();
@@ -514,7 +517,7 @@ struct Viewer::Impl {
         if (showOverlay) {
             std::string what = display == Display::Lit ? effect : display == Display::VertexLit ? "gouraud (vertex-lit)"
                                                                                                : "map view: " + mapShown;
-            if (split) what = "split: gouraud | " + normalMappedEffect();
+            if (split) what = fmt::format("split: {} | {}", options.splitLeft, normalMappedEffect());
             const std::string text = fmt::format("effect: {}\ntriangles: {}\nmaps: {}\nframe: {:.1f} ms\nh: help", what,
                                                  scene.mesh.triangleCount(), mapSummary(scene.maps), lastFrameMs);
             const float pad = 4.0f * scale;
@@ -568,6 +571,9 @@ Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<
 
     const std::string start = r.options.effect.empty() ? r.bestEffect() : r.options.effect;
     if (const std::string why = r.missingFor(start); !why.empty()) throw Error(why);
+    for (const std::string& half : {r.options.splitLeft, r.options.splitRight})
+        if (!half.empty())
+            if (const std::string why = r.missingFor(half); !why.empty()) throw Error("split screen: " + why);
     r.useEffect(start);
     r.effect = start;
     r.features = r.renderer->features();

@@ -41,6 +41,8 @@ struct ViewerOptions {
     bool noOverlay = false;    // hide the text overlay
     bool tight = false;        // frame like `nmkit render` (no orbit-safe margin)
     bool split = false;        // start in split screen
+    std::string splitLeft = "gouraud";  // effect of the split screen's left half
+    std::string splitRight;             // right half (default: the chosen effect, or the best normal-mapped one)
     std::string title = "nmkit view";
 };
 

@@ -471,7 +471,7 @@ TEST(RenderWindow, FirstFrameMatchesTheOffscreenRender) {
     auto dir = nm::test::scratchDir();
     const auto shot = dir / "window.png";
     const std::string command = fmt::format(
-        "timeout 60 xvfb-run -a -s '-screen 0 640x480x24' '{}/nmkit' view --size {}x{} --samples 1 --frames 1 --screenshot '{}' "
+        "timeout 60 xvfb-run -a -s '-screen 0 640x480x24' '{}/nmkit' view --size {}x{} --samples 1 --no-overlay --frames 1 --screenshot '{}' "
         "> '{}' 2>&1",
         NMKIT_BIN_DIR, kWidth, kHeight, shot.string(), (dir / "log.txt").string());
     ASSERT_EQ(std::system(command.c_str()), 0) << command;

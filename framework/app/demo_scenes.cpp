@@ -1,0 +1,74 @@
+#include "app/demo_scenes.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <system_error>
+
+#include <fmt/format.h>
+
+#include "geometry/normals.h"
+#include "io/image.h"
+#include "io/mesh_io.h"
+#include "render/scene.h"
+
+namespace nm::app {
+namespace {
+
+std::filesystem::path programDir() {
+    std::error_code error;
+    const auto self = std::filesystem::read_symlink("/proc/self/exe", error);
+    return error ? std::filesystem::current_path() : self.parent_path();
+}
+
+std::string quoted(const std::filesystem::path& p) {
+    std::string s = "'";
+    for (char c : p.string()) s += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return s + "'";
+}
+
+}  // namespace
+
+std::filesystem::path cacheDir() {
+    if (const char* dir = std::getenv("NMKIT_CACHE_DIR"); dir && *dir) return dir;
+    return programDir().parent_path() / "cache";
+}
+
+std::optional<std::filesystem::path> cachedBake(const std::filesystem::path& low, const std::filesystem::path& high,
+                                                const std::string& bakeArguments, const std::string& name) {
+    const std::filesystem::path out = cacheDir() / name;
+    if (std::filesystem::exists(out)) return out;
+    if (!std::filesystem::exists(low) || !std::filesystem::exists(high)) {
+        std::printf("demo: %s or %s is missing; no %s\n", low.c_str(), high.c_str(), name.c_str());
+        return std::nullopt;
+    }
+    const std::filesystem::path nmkit = programDir() / "nmkit";
+    std::filesystem::create_directories(out.parent_path());
+    const std::string command = fmt::format("{} bake {} {} {} -o {} >&2", quoted(nmkit), quoted(low), quoted(high),
+                                            bakeArguments, quoted(out));
+    std::printf("demo: baking %s once (cached in %s)\n", name.c_str(), out.parent_path().c_str());
+    std::fflush(stdout);
+    if (std::system(command.c_str()) != 0 || !std::filesystem::exists(out)) {
+        std::printf("demo: could not bake %s (is `nmkit bake` built?)\n", name.c_str());
+        return std::nullopt;
+    }
+    return out;
+}
+
+SceneData bunnyOrDefaultScene(const std::filesystem::path& sharedDataDir) {
+    const auto low = sharedDataDir / "models/bunny-low-4800.obj";
+    const auto high = sharedDataDir / "models/stanford-bunny.obj";
+    if (auto map = cachedBake(low, high, "--space object --size 1024", "bunny-object-1024.png")) {
+        SceneData scene;
+        scene.name = "bunny, 4,800 triangles (Stanford 3D Scanning Repository)";
+        scene.mesh = readMesh(low);
+        if (!scene.mesh.hasNormals()) computeSmoothNormals(scene.mesh);
+        scene.maps["normal-map"] = readImage(*map);
+        scene.yawDeg = 20.0f;
+        scene.pitchDeg = 10.0f;
+        return scene;
+    }
+    std::printf("demo: showing the built-in procedural scene instead\n");
+    return SceneData::from(render::defaultScene());
+}
+
+}  // namespace nm::app

@@ -1,0 +1,26 @@
+#pragma once
+// Scenes the tutorial demos show. Maps are baked by `nmkit bake` (the nmkit binary beside the demo)
+// on the first run and cached; without the data or the baker a demo falls back to the built-in
+// procedural scene and says so.
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "app/viewer.h"
+
+namespace nm::app {
+
+// $NMKIT_CACHE_DIR, else <folder of the running program>/../cache (build/cache in a build tree).
+std::filesystem::path cacheDir();
+
+// The cached map `name` (e.g. "bunny-object.png"): baked once with
+// `nmkit bake LOW HIGH <bakeArguments> -o CACHE/name` when missing. nullopt (after printing why)
+// when the inputs or the bake command are missing or the bake fails.
+std::optional<std::filesystem::path> cachedBake(const std::filesystem::path& low, const std::filesystem::path& high,
+                                                const std::string& bakeArguments, const std::string& name);
+
+// The low-poly Stanford bunny (bunny-low-4800.obj from sharedDataDir/models) with its object-space
+// normal map baked from the full bunny; the default procedural scene when either is unavailable.
+SceneData bunnyOrDefaultScene(const std::filesystem::path& sharedDataDir);
+
+}  // namespace nm::app

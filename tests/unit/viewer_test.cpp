@@ -1,0 +1,396 @@
+// framework/app: the bitmap font, key names, overlay line sets, the viewer offscreen (scripted keys,
+// split screen, map view, equality with the renderer) and in a window under Xvfb (xdotool keys,
+// screenshots against `nmkit render`, quitting), and every demo.
+#include <cstdlib>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sys/wait.h>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "app/font.h"
+#include "app/overlay.h"
+#include "app/viewer.h"
+#include "core/error.h"
+#include "gl/context.h"
+#include "io/image.h"
+#include "render/camera.h"
+#include "render/renderer.h"
+#include "render/scene.h"
+#include "support/image_compare.h"
+#include "support/test_data.h"
+
+namespace {
+
+using nm::app::BitmapFont;
+
+constexpr int kWidth = 160, kHeight = 120;
+
+std::string readText(const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+nm::Image rgbOf(const nm::Image& rgba) {
+    nm::Image rgb(rgba.width, rgba.height, 3);
+    for (std::size_t i = 0; i < rgb.pixels.size() / 3; ++i)
+        for (int c = 0; c < 3; ++c) rgb.pixels[i * 3 + c] = rgba.pixels[i * 4 + c];
+    return rgb;
+}
+
+// Made once: the procedural map takes a while.
+const nm::app::SceneData& defaultScene() {
+    static const nm::app::SceneData scene = nm::app::SceneData::from(nm::render::defaultScene());
+    return scene;
+}
+
+// The viewer on the default scene, offscreen, after `keys`; returns its last frame.
+nm::Image viewOffscreen(const std::string& keys, nm::app::ViewerOptions o = {}) {
+    const auto shot = nm::test::scratchDir() / "view.png";
+    o.width = kWidth;
+    o.height = kHeight;
+    o.samples = 1;
+    o.offscreen = true;
+    o.keys = keys;
+    o.screenshot = shot.string();
+    nm::app::Viewer viewer(defaultScene(), o);
+    EXPECT_EQ(viewer.run(), 0);
+    return nm::readImage(shot);
+}
+
+// What `nmkit render --effect NAME --samples 1` draws for the default scene.
+nm::Image renderOffscreen(const std::string& effect, bool tight) {
+    const nm::app::SceneData& scene = defaultScene();
+    auto context = nm::gl::createOffscreenContext(kWidth, kHeight, 1);
+    nm::render::Renderer renderer(*context);
+    renderer.setMesh(scene.mesh);
+    renderer.setTexture("normal-map", scene.maps.at("normal-map"));
+    renderer.setEffect(effect);
+    const float aspect = float(kWidth) / kHeight;
+    const auto camera = tight ? nm::render::Camera::fit(scene.mesh, aspect, scene.yawDeg, scene.pitchDeg)
+                              : nm::render::Camera::framing(scene.mesh, aspect, scene.yawDeg, scene.pitchDeg);
+    return rgbOf(renderer.renderImage(camera, nm::render::Lighting{}));
+}
+
+int differingPixels(const nm::Image& a, const nm::Image& b, int x0 = 0, int x1 = -1) {
+    if (x1 < 0) x1 = a.width;
+    int n = 0;
+    for (int y = 0; y < a.height; ++y)
+        for (int x = x0; x < x1; ++x)
+            for (int c = 0; c < 3; ++c)
+                if (std::abs(a.at(x, y)[c] - b.at(x, y)[c]) > 0.5f / 255.0f) {
+                    ++n;
+                    break;
+                }
+    return n;
+}
+
+}  // namespace
+
+TEST(BitmapFont, EveryGlyphIsFiveBySevenInkOnlyInside) {
+    for (char c : BitmapFont::atlasCharacters()) {
+        int ink = 0;
+        for (int y = 0; y < BitmapFont::kGlyphHeight; ++y)
+            for (int x = 0; x < BitmapFont::kGlyphWidth; ++x) ink += BitmapFont::pixel(c, x, y);
+        if (c == ' ') EXPECT_EQ(ink, 0);
+        else EXPECT_GT(ink, 1) << "glyph '" << c << "'";
+        EXPECT_FALSE(BitmapFont::pixel(c, BitmapFont::kGlyphWidth, 0));
+        EXPECT_FALSE(BitmapFont::pixel(c, 0, BitmapFont::kGlyphHeight));
+    }
+}
+
+TEST(BitmapFont, GlyphsAreDistinctAndLowerCaseShowsAsUpperCase) {
+    std::set<std::string> bitmaps;
+    for (char c : BitmapFont::atlasCharacters()) {
+        std::string bits;
+        for (int y = 0; y < BitmapFont::kGlyphHeight; ++y)
+            for (int x = 0; x < BitmapFont::kGlyphWidth; ++x) bits += BitmapFont::pixel(c, x, y) ? '#' : '.';
+        EXPECT_TRUE(bitmaps.insert(bits).second) << "glyph '" << c << "' repeats another";
+    }
+    EXPECT_EQ(BitmapFont::glyphFor('q'), 'Q');
+    EXPECT_EQ(BitmapFont::glyphFor('~'), '?');
+    // 'A': a closed top, a bar across the middle, open bottom corners.
+    EXPECT_FALSE(BitmapFont::pixel('A', 0, 0));
+    EXPECT_TRUE(BitmapFont::pixel('A', 2, 0));
+    for (int x = 0; x < 5; ++x) EXPECT_TRUE(BitmapFont::pixel('A', x, 3));
+    EXPECT_TRUE(BitmapFont::pixel('A', 0, 6));
+    EXPECT_FALSE(BitmapFont::pixel('A', 2, 6));
+}
+
+TEST(BitmapFont, AtlasHoldsEachGlyphInItsCell) {
+    const nm::Image atlas = BitmapFont::atlas();
+    const auto chars = BitmapFont::atlasCharacters();
+    ASSERT_EQ(atlas.width, static_cast<int>(chars.size()) * BitmapFont::kAdvance);
+    ASSERT_EQ(atlas.height, BitmapFont::kGlyphHeight);
+    for (char c : chars)
+        for (int y = 0; y < BitmapFont::kGlyphHeight; ++y)
+            for (int x = 0; x < BitmapFont::kAdvance; ++x)
+                EXPECT_EQ(*atlas.at(BitmapFont::atlasIndex(c) * BitmapFont::kAdvance + x, y) > 0.5f,
+                          BitmapFont::pixel(c, x, y));
+}
+
+TEST(BitmapFont, TextMetrics) {
+    EXPECT_EQ(BitmapFont::textWidth(""), 0);
+    EXPECT_EQ(BitmapFont::textWidth("AB"), 11);
+    EXPECT_EQ(BitmapFont::textWidth("A\nBCD"), 17);
+    EXPECT_EQ(BitmapFont::textHeight("A"), 7);
+    EXPECT_EQ(BitmapFont::textHeight("A\nB"), 17);
+}
+
+TEST(ViewerKeys, NamesRoundTripAndUnknownNamesAreRejected) {
+    for (const std::string name : {"a", "1", "q", "Esc", "F1", "left", "right", "up", "down"})
+        EXPECT_EQ(nm::app::keyName(nm::app::keyCode(name)), name);
+    EXPECT_EQ(nm::app::keyCode("A"), 'A');
+    EXPECT_EQ(nm::app::keyCode("escape"), nm::gl::Window::KeyEscape);
+    EXPECT_THROW(nm::app::keyCode("ctrl"), nm::Error);
+    EXPECT_THROW(nm::app::keyCode(""), nm::Error);
+}
+
+TEST(ViewerKeys, EachNumberKeyNamesAnEffectOrNothing) {
+    const auto& slots = nm::app::effectSlots();
+    ASSERT_EQ(slots.size(), 9u);
+    for (std::size_t i = 0; i < slots.size(); ++i) EXPECT_EQ(slots[i].key, static_cast<int>('1' + i));
+    EXPECT_EQ(slots[0].effect, "gouraud");
+    EXPECT_EQ(slots[1].effect, "object-space");
+}
+
+TEST(ViewerMaps, RoleComesFromTheArgumentOrDefaultsToNormalMap) {
+    auto [role, path] = nm::app::parseMapArgument("occlusion=maps/ao.png");
+    EXPECT_EQ(role, "occlusion");
+    EXPECT_EQ(path, "maps/ao.png");
+    auto [role2, path2] = nm::app::parseMapArgument("bunny.png");
+    EXPECT_EQ(role2, "normal-map");
+    EXPECT_EQ(path2, "bunny.png");
+}
+
+TEST(OverlayLines, WireframeHasEachEdgeOnceAndVectorsHaveTheirLength) {
+    nm::Mesh quad;
+    quad.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+    quad.normals = {{0, 0, 2}, {0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
+    quad.indices = {0, 1, 2, 0, 2, 3};
+    EXPECT_EQ(nm::app::wireframeLines(quad).size(), 10u);  // 4 sides + 1 diagonal
+    const auto normals = nm::app::vertexVectorLines(quad, nm::app::VertexVector::Normal, 0.5f);
+    ASSERT_EQ(normals.size(), 8u);
+    EXPECT_FLOAT_EQ(normals[1].z, 0.5f);  // normalised, then scaled
+    EXPECT_TRUE(nm::app::vertexVectorLines(quad, nm::app::VertexVector::Tangent, 0.5f).empty());
+}
+
+TEST(ViewerOffscreen, TightFrameWithoutOverlayEqualsTheRenderer) {
+    nm::app::ViewerOptions o;
+    o.tight = true;
+    o.noOverlay = true;
+    for (const std::string effect : {"gouraud", "object-space"}) {
+        o.effect = effect;
+        const auto d = nm::test::compareImages(viewOffscreen("", o), renderOffscreen(effect, true), {0, 0.0, 0.0});
+        EXPECT_TRUE(d.sameShape);
+        EXPECT_EQ(d.maxChannelDiff, 0) << effect << ": " << d.summary();
+    }
+}
+
+TEST(ViewerOffscreen, EffectKeysChangeTheImageAndUnavailableOnesDoNot) {
+    nm::app::ViewerOptions o;
+    o.noOverlay = true;
+    const nm::Image objectSpace = viewOffscreen("", o);
+    const nm::Image gouraud = viewOffscreen("1", o);
+    EXPECT_GT(differingPixels(objectSpace, gouraud), kWidth * kHeight / 10);
+    EXPECT_EQ(differingPixels(gouraud, renderOffscreen("gouraud", false)), 0);
+    EXPECT_EQ(differingPixels(viewOffscreen("1 2", o), objectSpace), 0);
+    // No tangent-space map in the default scene (or the effect is not there yet): nothing changes.
+    EXPECT_EQ(differingPixels(viewOffscreen("4", o), objectSpace), 0);
+    EXPECT_EQ(differingPixels(viewOffscreen("9", o), objectSpace), 0);
+}
+
+TEST(ViewerOffscreen, SplitScreenIsGouraudLeftAndNormalMappedRight) {
+    nm::app::ViewerOptions o;
+    o.noOverlay = true;
+    const nm::Image split = viewOffscreen("s", o);
+    const nm::Image gouraud = renderOffscreen("gouraud", false), objectSpace = renderOffscreen("object-space", false);
+    const int half = kWidth / 2;
+    // The divider covers columns half-1 and half.
+    EXPECT_EQ(differingPixels(split, gouraud, 0, half - 1), 0);
+    EXPECT_EQ(differingPixels(split, objectSpace, half + 1, kWidth), 0);
+    EXPECT_GT(differingPixels(split, objectSpace, 0, half - 1), kWidth * kHeight / 20);
+}
+
+TEST(ViewerOffscreen, OverlayWireframeNormalsHelpAndMapViewEachChangeTheImage) {
+    nm::app::ViewerOptions o;
+    o.noOverlay = true;
+    const nm::Image plain = viewOffscreen("", o);
+    for (const std::string keys : {"o", "w", "n", "h", "f1", "b", "a", "left", "t"})
+        EXPECT_GT(differingPixels(viewOffscreen(keys, o), plain), 50) << "keys " << keys;
+    // Toggling twice gives the original back.
+    EXPECT_EQ(differingPixels(viewOffscreen("w w", o), plain), 0);
+    EXPECT_EQ(differingPixels(viewOffscreen("left right", o), plain), 0);
+}
+
+TEST(ViewerOffscreen, MapViewShowsTheMapFittedInTheFrame) {
+    nm::app::ViewerOptions o;
+    o.noOverlay = true;
+    const nm::Image shown = viewOffscreen("a", o);
+    const nm::Image& map = defaultScene().maps.at("normal-map");  // 1024x512: fills the width
+    const int mapHeight = kWidth * map.height / map.width, top = (kHeight - mapHeight) / 2;
+    const glm::vec3 background = nm::render::Lighting{}.background;
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(shown.at(kWidth / 2, top - 3)[c], background[c], 1.0f / 255) << "above the map";
+    // Mean colour of each cell of an 8x4 grid, on screen and in the map (the map's cells are
+    // minified through mipmaps, so means agree where single pixels need not); upside down would fail.
+    auto cellMean = [](const nm::Image& image, int x0, int y0, int w, int h, int cx, int cy, int c) {
+        double sum = 0;
+        for (int y = y0 + cy * h / 4; y < y0 + (cy + 1) * h / 4; ++y)
+            for (int x = x0 + cx * w / 8; x < x0 + (cx + 1) * w / 8; ++x) sum += image.at(x, y)[c];
+        return sum / ((w / 8) * (h / 4));
+    };
+    for (int cy = 0; cy < 4; ++cy)
+        for (int cx = 0; cx < 8; ++cx)
+            for (int c = 0; c < 3; ++c)
+                EXPECT_NEAR(cellMean(shown, 0, top, kWidth, mapHeight, cx, cy, c),
+                            cellMean(map, 0, 0, map.width, map.height, cx, cy, c), 0.03)
+                    << "cell " << cx << "," << cy << " channel " << c;
+}
+
+TEST(ViewerOffscreen, UnknownStartEffectAndMissingMapsFail) {
+    nm::app::ViewerOptions o;
+    o.offscreen = true;
+    o.effect = "phong";
+    EXPECT_THROW(nm::app::Viewer(nm::app::SceneData::from(nm::render::defaultScene()), o), nm::Error);
+    nm::app::SceneData bare = nm::app::SceneData::from(nm::render::defaultScene());
+    bare.maps.clear();
+    o.effect = "object-space";
+    try {
+        nm::app::Viewer viewer(bare, o);
+        ADD_FAILURE() << "object-space without its map was accepted";
+    } catch (const nm::Error& e) {
+        EXPECT_NE(std::string(e.what()).find("normal-map"), std::string::npos) << e.what();
+    }
+}
+
+// Under Xvfb: the window, xdotool keys and the 'p' screenshots.
+namespace {
+
+bool haveXvfb() {
+    return std::system("command -v xvfb-run >/dev/null && command -v xdotool >/dev/null") == 0;
+}
+
+struct Session {
+    int status;
+    std::string log;
+    std::filesystem::path dir;
+};
+
+// Runs tests/viewer_session.sh in a fresh folder (where 'p' writes nmkit-view-NNN.png).
+Session runSession(const std::string& title, const std::string& keys, const std::string& command) {
+    Session s;
+    s.dir = nm::test::scratchDir();
+    const auto log = s.dir / "log.txt";
+    const std::string line = fmt::format(
+        "cd '{}' && timeout 240 xvfb-run -a -s '-screen 0 640x480x24' bash '{}/viewer_session.sh' '{}' '{}' '{}' {} "
+        "> '{}' 2>&1",
+        s.dir.string(), NMKIT_TESTS_DIR, log.string(), title, keys, command, (s.dir / "session.txt").string());
+    const int raw = std::system(line.c_str());
+    s.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    s.log = readText(log) + readText(s.dir / "session.txt");
+    return s;
+}
+
+std::string viewCommand(const std::string& args) {
+    return fmt::format("'{}/nmkit' view --size {}x{} --samples 1 {}", NMKIT_BIN_DIR, kWidth, kHeight, args);
+}
+
+}  // namespace
+
+TEST(ViewerWindow, StartsPrintsItsFirstFrameAndQuitsWithZeroOnQAndEsc) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    for (const std::string quit : {"q", "Escape"}) {
+        const Session s = runSession("nmkit view", quit, viewCommand(""));
+        EXPECT_EQ(s.status, 0) << s.log;
+        EXPECT_NE(s.log.find("first frame after"), std::string::npos) << s.log;
+        EXPECT_NE(s.log.find(quit == "q" ? "key q: quit" : "key Esc: quit"), std::string::npos) << s.log;
+    }
+}
+
+TEST(ViewerWindow, EachEffectKeyChangesTheImageOrSaysWhyNot) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    // Start on gouraud so every working effect key changes something.
+    const Session s = runSession("nmkit view", "p 2 p 3 p 4 p 5 p 6 p 7 p 8 p 9 p 1 p q",
+                                 viewCommand("--no-overlay --effect gouraud"));
+    ASSERT_EQ(s.status, 0) << s.log;
+    const std::regex answer("^key ([0-9]): (.*)$");
+    std::istringstream lines(s.log);
+    int shot = 1, changed = 0;
+    nm::Image previous = nm::readImage(s.dir / "nmkit-view-001.png");
+    for (std::string line; std::getline(lines, line);) {
+        std::smatch m;
+        if (!std::regex_match(line, m, answer)) continue;
+        const nm::Image next = nm::readImage(s.dir / fmt::format("nmkit-view-{:03}.png", ++shot));
+        const bool switched = m[2].str().find("staying with") == std::string::npos;
+        if (switched) {
+            EXPECT_EQ(m[2].str().rfind("effect ", 0), 0u) << line;
+            EXPECT_GT(differingPixels(next, previous), kWidth * kHeight / 20) << line;
+            ++changed;
+        } else {
+            EXPECT_EQ(differingPixels(next, previous), 0) << line;
+        }
+        previous = next;
+    }
+    EXPECT_EQ(shot, 10) << s.log;
+    EXPECT_GE(changed, 2) << s.log;  // at least 2 (object space) and 1 (back to gouraud)
+}
+
+TEST(ViewerWindow, ScreenshotOfEachModeMatchesTheOffscreenRender) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    const Session s = runSession("nmkit view", "1 p 2 p q", viewCommand("--no-overlay --tight"));
+    ASSERT_EQ(s.status, 0) << s.log;
+    // The golden tolerance of the render tests (GLX and OSMesa are both llvmpipe).
+    const nm::test::ImageTolerance tolerance{4, 0.002, 0.15};
+    int shot = 0;
+    for (const std::string effect : {"gouraud", "object-space"}) {
+        const auto mine = s.dir / fmt::format("nmkit-view-{:03}.png", ++shot);
+        const auto theirs = s.dir / (effect + ".png");
+        const std::string render = fmt::format("'{}/nmkit' render --effect {} --size {}x{} --samples 1 -o '{}' >/dev/null",
+                                               NMKIT_BIN_DIR, effect, kWidth, kHeight, theirs.string());
+        ASSERT_EQ(std::system(render.c_str()), 0) << render;
+        const auto d = nm::test::compareImages(nm::readImage(mine), nm::readImage(theirs), tolerance);
+        EXPECT_TRUE(d.sameShape);
+        EXPECT_LE(d.overFraction, tolerance.maxOverFraction) << effect << ": " << d.summary();
+        EXPECT_LE(d.meanAbsDiff, tolerance.maxMeanAbsDiff) << effect << ": " << d.summary();
+    }
+}
+
+TEST(DemoWindow, EveryDemoStartsRendersAndQuitsOnQ) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    int demos = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(NMKIT_BIN_DIR)) {
+        const std::string name = entry.path().filename().string();
+        if (name.rfind("demo-", 0) != 0) continue;
+        ++demos;
+        const Session s = runSession("nmkit demo", "p q",
+                                     fmt::format("'{}' --size {}x{} --samples 1", entry.path().string(), kWidth, kHeight));
+        EXPECT_EQ(s.status, 0) << name << "\n" << s.log;
+        EXPECT_NE(s.log.find("first frame after"), std::string::npos) << name << "\n" << s.log;
+        const auto shot = s.dir / "nmkit-view-001.png";
+        ASSERT_TRUE(std::filesystem::exists(shot)) << name << "\n" << s.log;
+        const nm::Image image = nm::readImage(shot);
+        EXPECT_EQ(image.width, kWidth);
+        EXPECT_GT(differingPixels(image, nm::Image(kWidth, kHeight, 3, 0.0f)), kWidth * kHeight / 10) << name;
+    }
+    EXPECT_GE(demos, 1) << "no demo-* programs in " << NMKIT_BIN_DIR;
+}
+
+TEST(DemoOffscreen, EveryDemoRendersHeadless) {
+    int demos = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(NMKIT_BIN_DIR)) {
+        const std::string name = entry.path().filename().string();
+        if (name.rfind("demo-", 0) != 0) continue;
+        ++demos;
+        const auto dir = nm::test::scratchDir();
+        const auto shot = dir / "shot.png";
+        const std::string command = fmt::format("'{}' --offscreen --frames 2 --size {}x{} --samples 1 --screenshot '{}' > '{}' 2>&1",
+                                                entry.path().string(), kWidth, kHeight, shot.string(),
+                                                (dir / "log.txt").string());
+        EXPECT_EQ(std::system(command.c_str()), 0) << name << ": " << readText(dir / "log.txt");
+        ASSERT_TRUE(std::filesystem::exists(shot)) << name;
+        EXPECT_EQ(nm::readImage(shot).height, kHeight);
+    }
+    EXPECT_GE(demos, 1);
+}
