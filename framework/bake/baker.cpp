@@ -1,0 +1,580 @@
+#include "bake/baker.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+
+#include <embree3/rtcore.h>
+#include <fmt/format.h>
+#include <tbb/blocked_range.h>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "bake/dilate.h"
+#include "bake/ray_scene.h"
+#include "bake/sampling.h"
+#include "bake/uv_raster.h"
+#include "core/error.h"
+
+namespace nm::bake {
+
+namespace {
+
+constexpr int kTile = 32;
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+glm::vec3 safeNormalize(const glm::vec3& v, const glm::vec3& fallback) {
+    const float len2 = glm::dot(v, v);
+    if (len2 > 1e-30f && std::isfinite(len2)) return v / std::sqrt(len2);
+    return fallback;
+}
+
+// Smooth area-weighted vertex normals for meshes that come without any.
+void computeVertexNormals(Mesh& mesh) {
+    mesh.normals.assign(mesh.vertexCount(), glm::vec3(0.0f));
+    for (std::size_t t = 0; t < mesh.triangleCount(); ++t) {
+        const std::uint32_t* i = &mesh.indices[3 * t];
+        const glm::vec3 n = glm::cross(mesh.positions[i[1]] - mesh.positions[i[0]], mesh.positions[i[2]] - mesh.positions[i[0]]);
+        for (int k = 0; k < 3; ++k) mesh.normals[i[k]] += n;
+    }
+    for (glm::vec3& n : mesh.normals) n = safeNormalize(n, glm::vec3(0.0f));
+}
+
+// One surface sample on the low-poly mesh.
+struct SurfaceSample {
+    glm::vec3 position{0.0f}, normal{0.0f};
+    glm::vec3 tangent{0.0f}, binormal{0.0f};
+    bool valid = false;
+};
+
+// One chosen high-poly hit.
+struct Hit {
+    bool found = false;
+    float t = 0.0f;             // signed distance along the low-poly normal from the surface point
+    std::uint32_t triangle = 0;
+    glm::vec3 barycentrics{0.0f};
+    glm::vec3 normal{0.0f};     // interpolated high-poly normal (unit)
+    glm::vec3 geometric{0.0f};  // high-poly face normal, on the side of `normal`
+};
+
+struct RayQuery {
+    glm::vec3 origin, direction;
+    float tfar;
+};
+
+struct RayAnswer {
+    float t = kInf;  // kInf: miss
+    std::uint32_t triangle = 0;
+    float u = 0.0f, v = 0.0f;
+};
+
+// Closest hits for a batch of rays, 16 at a time.
+void intersectPackets(RTCScene scene, const RayQuery* queries, std::size_t count, RayAnswer* answers) {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    RTCRayHit16 packet;
+    alignas(64) int valid[16];
+    for (std::size_t first = 0; first < count; first += 16) {
+        const std::size_t n = std::min<std::size_t>(16, count - first);
+        for (std::size_t j = 0; j < 16; ++j) {
+            if (j >= n || !(queries[first + j].tfar > 0.0f)) {
+                valid[j] = 0;
+                continue;
+            }
+            const RayQuery& q = queries[first + j];
+            valid[j] = -1;
+            packet.ray.org_x[j] = q.origin.x;
+            packet.ray.org_y[j] = q.origin.y;
+            packet.ray.org_z[j] = q.origin.z;
+            packet.ray.dir_x[j] = q.direction.x;
+            packet.ray.dir_y[j] = q.direction.y;
+            packet.ray.dir_z[j] = q.direction.z;
+            packet.ray.tnear[j] = 0.0f;
+            packet.ray.tfar[j] = q.tfar;
+            packet.ray.time[j] = 0.0f;
+            packet.ray.mask[j] = 0xFFFFFFFFu;
+            packet.ray.id[j] = static_cast<unsigned>(j);
+            packet.ray.flags[j] = 0;
+            packet.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
+        }
+        rtcIntersect16(valid, scene, &context, &packet);
+        for (std::size_t j = 0; j < n; ++j) {
+            RayAnswer& a = answers[first + j];
+            if (valid[j] && packet.hit.geomID[j] != RTC_INVALID_GEOMETRY_ID)
+                a = {packet.ray.tfar[j], packet.hit.primID[j], packet.hit.u[j], packet.hit.v[j]};
+            else
+                a = RayAnswer{};
+        }
+    }
+}
+
+RayAnswer intersectOne(RTCScene scene, const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar) {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRayHit rh{};
+    rh.ray.org_x = origin.x;
+    rh.ray.org_y = origin.y;
+    rh.ray.org_z = origin.z;
+    rh.ray.dir_x = direction.x;
+    rh.ray.dir_y = direction.y;
+    rh.ray.dir_z = direction.z;
+    rh.ray.tnear = tnear;
+    rh.ray.tfar = tfar;
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(scene, &context, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return {};
+    return {rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v};
+}
+
+class TileBaker {
+public:
+    TileBaker(const Mesh& low, const RayScene& high, const Settings& settings, const UvRaster& raster, Maps& maps)
+        : low_(low), high_(high), settings_(settings), raster_(raster), maps_(maps),
+          pattern_(texelSamplePattern(settings.samples)) {
+        if (settings.occlusionRays > 0) occlusionPoints_ = hammersley(settings.occlusionRays);
+        if (settings.bentRays > 0 && settings.bentRays != settings.occlusionRays) bentPoints_ = hammersley(settings.bentRays);
+    }
+
+    void bakeTile(int tx0, int ty0, int tx1, int ty1, Stats& stats) {
+        enableFlushToZero();
+        const std::size_t s = pattern_.size();
+        texels_.clear();
+        for (int y = ty0; y < ty1; ++y)
+            for (int x = tx0; x < tx1; ++x)
+                if (raster_.at(x, y).triangle >= 0) texels_.emplace_back(x, y);
+        if (texels_.empty()) return;
+
+        samples_.assign(texels_.size() * s, SurfaceSample{});
+        for (std::size_t i = 0; i < texels_.size(); ++i) {
+            const auto [x, y] = texels_[i];
+            const std::uint32_t tri = static_cast<std::uint32_t>(raster_.at(x, y).triangle);
+            const UvTriangle uvTri = uvTriangle(low_, tri, raster_.width, raster_.height);
+            for (std::size_t k = 0; k < s; ++k)
+                samples_[i * s + k] = surfaceSample(tri, uvTri, glm::dvec2(x, y) + glm::dvec2(pattern_[k]));
+        }
+        stats.samples += samples_.size();
+
+        hits_.assign(samples_.size(), Hit{});
+        if (settings_.rule == HitRule::Closest || settings_.extrusion > 0.0f)
+            traceClosest(stats);
+        else
+            traceByRule(stats);
+
+        for (std::size_t i = 0; i < texels_.size(); ++i) finishTexel(i, stats);
+    }
+
+private:
+    SurfaceSample surfaceSample(std::uint32_t tri, const UvTriangle& uvTri, const glm::dvec2& point) const {
+        SurfaceSample out;
+        double distance = 0.0;
+        const glm::dvec3 bd = nearestBarycentrics(uvTri, point, &distance);
+        const glm::vec3 b(bd);
+        const std::uint32_t* idx = &low_.indices[3 * tri];
+        const glm::vec3 &p0 = low_.positions[idx[0]], &p1 = low_.positions[idx[1]], &p2 = low_.positions[idx[2]];
+        out.position = b.x * p0 + b.y * p1 + b.z * p2;
+        const glm::vec3 face = safeNormalize(glm::cross(p1 - p0, p2 - p0), glm::vec3(0.0f));
+        const glm::vec3& n0 = low_.normals[idx[0]];
+        const glm::vec3& n1 = low_.normals[idx[1]];
+        const glm::vec3& n2 = low_.normals[idx[2]];
+        out.normal = safeNormalize(b.x * n0 + b.y * n1 + b.z * n2, face);
+        out.valid = glm::dot(out.normal, out.normal) > 0.5f && std::isfinite(out.position.x + out.position.y + out.position.z);
+        if (settings_.space == Space::Tangent) {
+            for (int k = 0; k < 3; ++k) {
+                out.tangent += b[k] * glm::vec3(low_.tangents[idx[k]]);
+                out.binormal += b[k] * low_.binormals[idx[k]];
+            }
+        }
+        return out;
+    }
+
+    Hit makeHit(const RayAnswer& a, float signedT) const {
+        Hit h;
+        const Mesh& mesh = high_.mesh();
+        const std::uint32_t* idx = &mesh.indices[3 * a.triangle];
+        const glm::vec3 b(1.0f - a.u - a.v, a.u, a.v);
+        const glm::vec3 &p0 = mesh.positions[idx[0]], &p1 = mesh.positions[idx[1]], &p2 = mesh.positions[idx[2]];
+        glm::vec3 geometric = safeNormalize(glm::cross(p1 - p0, p2 - p0), glm::vec3(0.0f));
+        const glm::vec3 n = safeNormalize(b.x * mesh.normals[idx[0]] + b.y * mesh.normals[idx[1]] + b.z * mesh.normals[idx[2]],
+                                          geometric);
+        if (glm::dot(n, n) < 0.5f) return h;  // a degenerate triangle with zero normals: no usable hit
+        if (glm::dot(geometric, n) < 0.0f) geometric = -geometric;
+        h.found = true;
+        h.t = signedT;
+        h.triangle = a.triangle;
+        h.barycentrics = b;
+        h.normal = n;
+        h.geometric = glm::dot(geometric, geometric) > 0.5f ? geometric : n;
+        return h;
+    }
+
+    // Prefers `b` over `a` on equal distance (ATI upper case: the normal closer to the low-poly one).
+    bool preferOnTie(const Hit& a, const Hit& b, const glm::vec3& lowNormal) const {
+        if (!settings_.tieByNormal) return false;
+        return glm::dot(b.normal, lowNormal) > glm::dot(a.normal, lowNormal);
+    }
+
+    void traceClosest(Stats& stats) {
+        const std::size_t n = samples_.size();
+        const bool extruded = settings_.extrusion > 0.0f;
+        const bool back = !settings_.frontOnly && !extruded;
+        queries_.resize(n * (back ? 2 : 1));
+        answers_.resize(queries_.size());
+        for (std::size_t i = 0; i < n; ++i) {
+            const SurfaceSample& s = samples_[i];
+            const float tfar = s.valid ? settings_.maxDistance : 0.0f;
+            if (extruded) {
+                queries_[i] = {s.position + settings_.extrusion * s.normal, -s.normal, tfar};
+                continue;
+            }
+            queries_[i] = {s.position, s.normal, tfar};
+            if (back) queries_[n + i] = {s.position, -s.normal, tfar};
+        }
+        intersectPackets(high_.scene(), queries_.data(), queries_.size(), answers_.data());
+        for (std::size_t i = 0; i < n; ++i) {
+            if (!samples_[i].valid) continue;
+            stats.rays += back ? 2 : 1;
+            const RayAnswer& f = answers_[i];
+            Hit front = f.t < kInf ? makeHit(f, extruded ? settings_.extrusion - f.t : f.t) : Hit{};
+            Hit behind;
+            if (back && answers_[n + i].t < kInf) behind = makeHit(answers_[n + i], -answers_[n + i].t);
+            Hit& chosen = hits_[i];
+            if (front.found && behind.found) {
+                const float df = std::abs(front.t), db = std::abs(behind.t);
+                chosen = db < df || (db == df && preferOnTie(front, behind, samples_[i].normal)) ? behind : front;
+            } else {
+                chosen = front.found ? front : behind;
+            }
+        }
+    }
+
+    // Rules that need every hit along the line: walk each direction hit by hit.
+    void traceByRule(Stats& stats) {
+        const float step = 1e-6f * high_.extent();
+        std::vector<Hit> candidates;
+        for (std::size_t i = 0; i < samples_.size(); ++i) {
+            const SurfaceSample& s = samples_[i];
+            if (!s.valid) continue;
+            candidates.clear();
+            for (int side = 0; side < (settings_.frontOnly ? 1 : 2); ++side) {
+                const glm::vec3 dir = side == 0 ? s.normal : -s.normal;
+                float tnear = 0.0f;
+                for (int layer = 0; layer < 64; ++layer) {
+                    const RayAnswer a = intersectOne(high_.scene(), s.position, dir, tnear, settings_.maxDistance);
+                    ++stats.rays;
+                    if (!(a.t < kInf)) break;
+                    Hit h = makeHit(a, side == 0 ? a.t : -a.t);
+                    if (h.found) candidates.push_back(h);
+                    tnear = a.t + std::max(step, a.t * 1e-6f);
+                }
+            }
+            hits_[i] = chooseByRule(candidates, s.normal);
+        }
+    }
+
+    Hit chooseByRule(const std::vector<Hit>& hits, const glm::vec3& lowNormal) const {
+        if (hits.empty()) return {};
+        auto better = [&](const Hit& a, const Hit& b) {  // is b better than a?
+            const float da = std::abs(a.t), db = std::abs(b.t);
+            const float ca = glm::dot(a.normal, lowNormal), cb = glm::dot(b.normal, lowNormal);
+            switch (settings_.rule) {
+                case HitRule::Closest:
+                    return db < da || (db == da && preferOnTie(a, b, lowNormal));
+                case HitRule::Furthest:
+                    return db > da || (db == da && preferOnTie(a, b, lowNormal));
+                case HitRule::FurthestInFrontElseClosest: {
+                    const bool fa = a.t >= 0.0f, fb = b.t >= 0.0f;
+                    if (fa != fb) return fb;
+                    if (fa) return db > da || (db == da && preferOnTie(a, b, lowNormal));
+                    return db < da || (db == da && preferOnTie(a, b, lowNormal));
+                }
+                case HitRule::NormalClosestToLowRes:
+                    return cb > ca || (cb == ca && db < da);
+            }
+            return false;
+        };
+        Hit best = hits.front();
+        for (std::size_t k = 1; k < hits.size(); ++k)
+            if (better(best, hits[k])) best = hits[k];
+        return best;
+    }
+
+    glm::vec3 toOutputSpace(const glm::vec3& v, const SurfaceSample& s) const {
+        if (settings_.space == Space::Object) return v;
+        const glm::vec3 fallback(0.0f, 0.0f, 1.0f);
+        const glm::mat3 frame(s.tangent, s.binormal, s.normal);
+        const float det = glm::determinant(frame);
+        const float scale = glm::length(s.tangent) * glm::length(s.binormal);
+        if (std::abs(det) > 1e-6f * scale && std::isfinite(det)) return safeNormalize(glm::inverse(frame) * v, fallback);
+        // A collapsed frame: rebuild an orthonormal one around the normal.
+        glm::vec3 t, b;
+        orthonormalBasis(s.normal, t, b);
+        t = safeNormalize(s.tangent - s.normal * glm::dot(s.normal, s.tangent), t);
+        const glm::vec3 c = glm::cross(s.normal, t);
+        b = glm::dot(c, s.binormal) < 0.0f ? -c : c;
+        return safeNormalize(glm::vec3(glm::dot(v, t), glm::dot(v, b), glm::dot(v, s.normal)), fallback);
+    }
+
+    // Fraction of cosine-weighted hemisphere rays that escape, and the sum of the escaping directions.
+    // Ray k starts from sample k % samples of the texel.
+    float hemisphere(std::size_t texel, const std::vector<glm::vec2>& points, std::uint32_t salt, glm::vec3& bentSum,
+                     Stats& stats) {
+        const std::size_t s = pattern_.size();
+        const auto [x, y] = texels_[texel];
+        const float shift1 = unitFloat(hashTexel(x, y, salt)), shift2 = unitFloat(hashTexel(x, y, salt ^ 0x5bd1e995U));
+        occlusionRays_.resize(points.size());
+        std::size_t cast = 0;
+        for (std::size_t k = 0; k < points.size(); ++k) {
+            const std::size_t si = texel * s + k % s;
+            const SurfaceSample& sample = samples_[si];
+            if (!sample.valid) continue;
+            const Hit& hit = hits_[si];
+            const glm::vec3 origin = hit.found ? sample.position + hit.t * sample.normal : sample.position;
+            const glm::vec3 normal = hit.found ? hit.normal : sample.normal;
+            const glm::vec3 offsetNormal = hit.found ? hit.geometric : sample.normal;
+            const float magnitude = std::max({high_.extent(), std::abs(origin.x), std::abs(origin.y), std::abs(origin.z)});
+            const float eps = 1e-5f * magnitude;
+            glm::vec3 t, b;
+            orthonormalBasis(normal, t, b);
+            const glm::vec3 local = cosineHemisphere(rotate01(points[k].x, shift1), rotate01(points[k].y, shift2));
+            const glm::vec3 dir = local.x * t + local.y * b + local.z * normal;
+            RTCRay& r = occlusionRays_[cast++];
+            const glm::vec3 o = origin + eps * offsetNormal;
+            r.org_x = o.x;
+            r.org_y = o.y;
+            r.org_z = o.z;
+            r.dir_x = dir.x;
+            r.dir_y = dir.y;
+            r.dir_z = dir.z;
+            r.tnear = eps;
+            r.tfar = kInf;
+            r.time = 0.0f;
+            r.mask = 0xFFFFFFFFu;
+            r.id = static_cast<unsigned>(k);
+            r.flags = 0;
+        }
+        if (cast == 0) return 1.0f;
+        RTCIntersectContext context;
+        rtcInitIntersectContext(&context);
+        context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+        rtcOccluded1M(high_.scene(), &context, occlusionRays_.data(), static_cast<unsigned>(cast), sizeof(RTCRay));
+        std::size_t escaped = 0;
+        for (std::size_t k = 0; k < cast; ++k) {
+            const RTCRay& r = occlusionRays_[k];
+            if (r.tfar >= 0.0f) {
+                ++escaped;
+                bentSum += glm::vec3(r.dir_x, r.dir_y, r.dir_z);
+            }
+        }
+        stats.occlusionRays += cast;
+        stats.escapedRays += escaped;
+        // Exactly 1 when every ray escapes and exactly 0 when none does.
+        return escaped == cast ? 1.0f : static_cast<float>(escaped) / static_cast<float>(cast);
+    }
+
+    void finishTexel(std::size_t i, Stats& stats) {
+        const std::size_t s = pattern_.size();
+        const auto [x, y] = texels_[i];
+        glm::vec3 sum(0.0f), firstValid(0.0f);
+        double displacement = 0.0;
+        int valid = 0;
+        std::size_t centre = s;  // first valid sample
+        for (std::size_t k = 0; k < s; ++k) {
+            const SurfaceSample& sample = samples_[i * s + k];
+            if (!sample.valid) continue;
+            const Hit& hit = hits_[i * s + k];
+            glm::vec3 n = sample.normal;
+            if (hit.found) {
+                ++stats.hits;
+                n = hit.normal;
+                if (settings_.perturbHighNormal)
+                    n = safeNormalize(settings_.perturbHighNormal(hit.triangle, hit.barycentrics, n), n);
+                displacement += hit.t;
+            } else {
+                ++stats.misses;
+            }
+            const glm::vec3 out = toOutputSpace(n, sample);
+            if (valid == 0) {
+                firstValid = out;
+                centre = k;
+            }
+            sum += out;
+            ++valid;
+        }
+        const std::size_t pixel = static_cast<std::size_t>(y) * maps_.width + x;
+        if (valid == 0) {
+            ++stats.degenerateTexels;
+            return;  // background; dilation fills it
+        }
+        ++stats.coveredTexels;
+        maps_.coverage[pixel] = 1;
+        const glm::vec3 normal = safeNormalize(sum, firstValid);
+        float* np = maps_.normals.at(x, y);
+        np[0] = normal.x;
+        np[1] = normal.y;
+        np[2] = normal.z;
+        if (settings_.displacement) *maps_.displacement.at(x, y) = static_cast<float>(displacement / valid);
+
+        const SurfaceSample& frameSample = samples_[i * s + centre];
+        const bool shared = settings_.bentRays > 0 && settings_.bentRays == settings_.occlusionRays;
+        if (settings_.occlusionRays > 0) {
+            glm::vec3 bent(0.0f);
+            *maps_.occlusion.at(x, y) = hemisphere(i, occlusionPoints_, 0x243F6A88U, bent, stats);
+            if (shared) writeBent(x, y, bent, frameSample, normal);
+        }
+        if (settings_.bentRays > 0 && !shared) {
+            glm::vec3 bent(0.0f);
+            hemisphere(i, bentPoints_, 0x85A308D3U, bent, stats);
+            writeBent(x, y, bent, frameSample, normal);
+        }
+    }
+
+    void writeBent(int x, int y, const glm::vec3& bentSum, const SurfaceSample& frame, const glm::vec3& normal) {
+        const glm::vec3 bent = glm::dot(bentSum, bentSum) > 1e-20f ? toOutputSpace(safeNormalize(bentSum, frame.normal), frame) : normal;
+        float* p = maps_.bentNormals.at(x, y);
+        p[0] = bent.x;
+        p[1] = bent.y;
+        p[2] = bent.z;
+    }
+
+    const Mesh& low_;
+    const RayScene& high_;
+    const Settings& settings_;
+    const UvRaster& raster_;
+    Maps& maps_;
+    std::vector<glm::vec2> pattern_;
+    std::vector<glm::vec2> occlusionPoints_, bentPoints_;
+    // Per-tile scratch.
+    std::vector<std::pair<int, int>> texels_;
+    std::vector<SurfaceSample> samples_;
+    std::vector<Hit> hits_;
+    std::vector<RayQuery> queries_;
+    std::vector<RayAnswer> answers_;
+    std::vector<RTCRay> occlusionRays_;
+};
+
+void addStats(Stats& into, const Stats& s) {
+    into.samples += s.samples;
+    into.rays += s.rays;
+    into.hits += s.hits;
+    into.misses += s.misses;
+    into.occlusionRays += s.occlusionRays;
+    into.escapedRays += s.escapedRays;
+    into.coveredTexels += s.coveredTexels;
+    into.degenerateTexels += s.degenerateTexels;
+}
+
+void checkSettings(const Mesh& low, const Settings& s) {
+    if (s.width < 1 || s.height < 1 || s.width > 32768 || s.height > 32768)
+        throw Error(fmt::format("bake: the map size {}x{} is outside 1..32768", s.width, s.height));
+    if (s.samples < 1 || s.samples > 1024) throw Error(fmt::format("bake: {} samples per texel is outside 1..1024", s.samples));
+    if (s.occlusionRays < 0 || s.occlusionRays > 1 << 20 || s.bentRays < 0 || s.bentRays > 1 << 20)
+        throw Error("bake: hemisphere ray counts must be from 0 to 1048576");
+    if (!(s.maxDistance > 0.0f)) throw Error("bake: the maximum distance must be positive");
+    if (!(s.extrusion >= 0.0f) || !std::isfinite(s.extrusion)) throw Error("bake: the extrusion must be a finite distance >= 0");
+    if (s.dilate < 0) throw Error("bake: dilation must be >= 0 texels");
+    if (s.threads < 0) throw Error("bake: the thread count must be >= 0");
+    if (!low.hasUvs()) throw Error("bake: the low-poly mesh has no uvs to bake into");
+    if (s.space == Space::Tangent && !low.hasTangentFrames())
+        throw Error("bake: tangent space needs tangent frames on the low-poly mesh");
+}
+
+}  // namespace
+
+Maps bake(const Mesh& lowIn, const Mesh& highIn, const Settings& settings, Stats* statsOut) {
+    const auto start = std::chrono::steady_clock::now();
+    checkSettings(lowIn, settings);
+    Mesh lowCopy, highCopy;
+    const Mesh* low = &lowIn;
+    const Mesh* high = &highIn;
+    if (!lowIn.hasNormals()) {
+        lowCopy = lowIn;
+        computeVertexNormals(lowCopy);
+        low = &lowCopy;
+    }
+    if (!highIn.hasNormals()) {
+        highCopy = highIn;
+        computeVertexNormals(highCopy);
+        high = &highCopy;
+    }
+
+    const int threads = settings.threads > 0 ? settings.threads : tbb::info::default_concurrency();
+    tbb::task_arena arena(threads);
+
+    Maps maps;
+    maps.width = settings.width;
+    maps.height = settings.height;
+    maps.normals = Image(settings.width, settings.height, 3, 0.0f);
+    if (settings.occlusionRays > 0) maps.occlusion = Image(settings.width, settings.height, 1, 1.0f);
+    if (settings.bentRays > 0) maps.bentNormals = Image(settings.width, settings.height, 3, 0.0f);
+    if (settings.displacement) maps.displacement = Image(settings.width, settings.height, 1, 0.0f);
+    maps.coverage.assign(static_cast<std::size_t>(settings.width) * settings.height, 0);
+
+    const UvRaster raster = rasterizeUvs(*low, settings.width, settings.height);
+    const RayScene scene(*high);
+
+    const int tilesX = (settings.width + kTile - 1) / kTile, tilesY = (settings.height + kTile - 1) / kTile;
+    const int tileCount = tilesX * tilesY;
+    Stats total;
+    std::mutex statsMutex;
+    std::atomic<int> tilesDone{0};
+    arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, tileCount, 1), [&](const tbb::blocked_range<int>& range) {
+            TileBaker baker(*low, scene, settings, raster, maps);
+            Stats local;
+            for (int tile = range.begin(); tile != range.end(); ++tile) {
+                const int tx = tile % tilesX, ty = tile / tilesX;
+                baker.bakeTile(tx * kTile, ty * kTile, std::min(settings.width, (tx + 1) * kTile),
+                               std::min(settings.height, (ty + 1) * kTile), local);
+                const int done = ++tilesDone;
+                if (settings.progress) {
+                    std::lock_guard<std::mutex> lock(statsMutex);
+                    settings.progress(static_cast<double>(done) / tileCount);
+                }
+            }
+            std::lock_guard<std::mutex> lock(statsMutex);
+            addStats(total, local);
+        });
+        if (settings.dilate > 0) total.dilatedTexels = dilate(maps, settings.dilate);
+    });
+
+    total.texels = static_cast<std::uint64_t>(settings.width) * settings.height;
+    total.degenerateUvTriangles = raster.degenerateTriangles;
+    total.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (statsOut) *statsOut = total;
+    return maps;
+}
+
+Image encodeVectors(const Image& vectors, const std::vector<std::uint8_t>& coverage, glm::vec3 background,
+                    const Image& alpha) {
+    const int channels = alpha.empty() ? 3 : 4;
+    Image out(vectors.width, vectors.height, channels);
+    for (int y = 0; y < vectors.height; ++y)
+        for (int x = 0; x < vectors.width; ++x) {
+            const std::size_t pixel = static_cast<std::size_t>(y) * vectors.width + x;
+            const float* v = vectors.at(x, y);
+            float* o = out.at(x, y);
+            for (int c = 0; c < 3; ++c) {
+                const float e = coverage[pixel] ? v[c] * 0.5f + 0.5f : background[c];
+                o[c] = std::isfinite(e) ? std::clamp(e, 0.0f, 1.0f) : 0.5f;
+            }
+            if (channels == 4) o[3] = *alpha.at(x, y);
+        }
+    return out;
+}
+
+Image encodeDisplacement(const Image& displacement, float* rangeOut) {
+    float range = 0.0f;
+    for (float d : displacement.pixels) range = std::max(range, std::abs(d));
+    Image out(displacement.width, displacement.height, 1);
+    for (std::size_t i = 0; i < out.pixels.size(); ++i)
+        out.pixels[i] = range > 0.0f ? std::clamp(0.5f + displacement.pixels[i] / (2.0f * range), 0.0f, 1.0f) : 0.5f;
+    if (rangeOut) *rangeOut = range;
+    return out;
+}
+
+}  // namespace nm::bake

@@ -1,0 +1,92 @@
+#pragma once
+// The baker: for every texel of the low-poly uv layout, find the surface point and the interpolated
+// low-poly normal, cast along it both ways into the high-poly mesh, choose a hit, and store the
+// high-poly normal (object space, or the low-poly tangent frame), plus optional occlusion, bent
+// normals and displacement. Deterministic: the same bytes for any thread count and on every run.
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "core/mesh.h"
+#include "io/image.h"
+
+namespace nm::bake {
+
+enum class Space { Object, Tangent };
+
+// Which hit along the normal line is used (ATI NormalMapper's c/f/d/b rules).
+enum class HitRule {
+    Closest,                     // c, C (default)
+    Furthest,                    // f, F
+    FurthestInFrontElseClosest,  // d, D
+    NormalClosestToLowRes,       // b
+};
+
+struct Settings {
+    int width = 512;
+    int height = 512;
+    Space space = Space::Tangent;
+    HitRule rule = HitRule::Closest;
+    // On equidistant hits: true prefers the hit whose normal is closer to the low-poly normal (ATI's
+    // upper-case rules), false the one in front (lower case).
+    bool tieByNormal = true;
+    bool frontOnly = false;  // ATI X: ignore hits behind the low-poly surface
+    float maxDistance = std::numeric_limits<float>::infinity();
+    // > 0: rays start this far out along the low-poly normal and go inwards (a uniform cage).
+    float extrusion = 0.0f;
+    int samples = 1;          // per texel (ATI sizes 5, 10, ..., 122 give a stratified grid + centre)
+    int occlusionRays = 0;    // 0: no occlusion map
+    int bentRays = 0;         // 0: no bent-normal map
+    bool displacement = false;
+    int dilate = 10;          // texels of gutter filled past chart borders
+    int threads = 0;          // 0: all cores
+    // Optional change of the high-poly normal at a hit (e.g. a height map through the high-poly uvs).
+    // Called concurrently; must be a pure function of its arguments.
+    std::function<glm::vec3(std::uint32_t triangle, const glm::vec3& barycentrics, const glm::vec3& normal)>
+        perturbHighNormal;
+    // Called now and then with the finished fraction (from worker threads, one call at a time).
+    std::function<void(double)> progress;
+};
+
+struct Stats {
+    std::uint64_t texels = 0;             // width * height
+    std::uint64_t coveredTexels = 0;      // texels the uv layout touches
+    std::uint64_t dilatedTexels = 0;      // gutter texels filled by dilation
+    std::uint64_t samples = 0;            // surface samples (covered texels * samples per texel)
+    std::uint64_t rays = 0;               // rays cast to find hits
+    std::uint64_t hits = 0;               // samples that found a high-poly surface
+    std::uint64_t misses = 0;             // samples that fell back to the low-poly normal
+    std::uint64_t occlusionRays = 0;      // hemisphere rays (occlusion and bent normals)
+    std::uint64_t escapedRays = 0;        // hemisphere rays that reached the sky
+    std::uint64_t degenerateUvTriangles = 0;
+    std::uint64_t degenerateTexels = 0;   // covered texels without any usable normal (left to dilation)
+    double seconds = 0.0;
+};
+
+struct Maps {
+    int width = 0, height = 0;
+    Image normals;       // 3 channels, unit vectors in the chosen space (not encoded)
+    Image occlusion;     // 1 channel in [0,1], 1 = unoccluded (empty unless asked for)
+    Image bentNormals;   // 3 channels, unit vectors in the chosen space (empty unless asked for)
+    Image displacement;  // 1 channel, signed distance from the low-poly surface along its normal
+    // Per texel: 0 background, 1 baked, 2 filled by dilation.
+    std::vector<std::uint8_t> coverage;
+};
+
+// Throws nm::Error when the low-poly mesh has no uvs, when tangent space is asked for and the low-poly
+// mesh has no tangent frames, or when a setting is out of range. Meshes without normals get smooth
+// area-weighted vertex normals.
+Maps bake(const Mesh& low, const Mesh& high, const Settings& settings, Stats* stats = nullptr);
+
+// n -> n * 0.5 + 0.5, with `background` where coverage is 0. Alpha (when `alpha` is not empty) is
+// appended as a fourth channel.
+Image encodeVectors(const Image& vectors, const std::vector<std::uint8_t>& coverage, glm::vec3 background,
+                    const Image& alpha = {});
+
+// A signed displacement map to [0,1]: 0.5 + d / (2 * range); range = the largest |d| (returned).
+Image encodeDisplacement(const Image& displacement, float* range);
+
+}  // namespace nm::bake
