@@ -336,8 +336,9 @@ private:
             const glm::vec3 origin = hit.found ? sample.position + hit.t * sample.normal : sample.position;
             const glm::vec3 normal = hit.found ? hit.normal : sample.normal;
             const glm::vec3 offsetNormal = hit.found ? hit.geometric : sample.normal;
-            const float magnitude = std::max({high_.extent(), std::abs(origin.x), std::abs(origin.y), std::abs(origin.z)});
-            const float eps = 1e-5f * magnitude;
+            // Float error of the hit point grows with its coordinates and the distance travelled.
+            const float magnitude = std::max({std::abs(origin.x), std::abs(origin.y), std::abs(origin.z)});
+            const float eps = 4e-6f * (magnitude + std::abs(hit.t)) + 1e-9f * high_.extent();
             glm::vec3 t, b;
             orthonormalBasis(normal, t, b);
             const glm::vec3 local = cosineHemisphere(rotate01(points[k].x, shift1), rotate01(points[k].y, shift2));

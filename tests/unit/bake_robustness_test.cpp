@@ -1,0 +1,246 @@
+// Determinism across thread counts, degenerate input, and clean failures of `nmkit bake`.
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "bake/baker.h"
+#include "bake/uv_raster.h"
+#include "bake_meshes.h"
+#include "core/error.h"
+#include "io/nmf.h"
+#include "support/test_data.h"
+
+namespace {
+
+nm::Mesh bumpyHigh() {
+    nm::test::SineField f;
+    return nm::test::gridMesh(
+        64, 64, -0.1f, -0.1f, 1.1f, 1.1f, [&](float x, float y) { return f.height(x, y); },
+        [&](float x, float y) { return f.normal(x, y); });
+}
+
+nm::bake::Maps bakeWithThreads(int threads) {
+    nm::bake::Settings s;
+    s.width = s.height = 96;
+    s.space = nm::bake::Space::Tangent;
+    s.samples = 5;
+    s.occlusionRays = 69;
+    s.bentRays = 37;
+    s.displacement = true;
+    s.threads = threads;
+    // A low-poly with two uv charts and a gutter between them, so dilation runs too.
+    nm::Mesh low = nm::test::flatPlane(0, 0, 1, 1, 0.0f, 3);
+    for (auto& uv : low.uvs) uv *= 0.45f;
+    nm::Mesh second = nm::test::flatPlane(0, 0, 1, 1, 0.0f, 2);
+    const auto base = static_cast<std::uint32_t>(low.positions.size());
+    for (std::size_t i = 0; i < second.positions.size(); ++i) {
+        low.positions.push_back(second.positions[i]);
+        low.normals.push_back(second.normals[i]);
+        low.uvs.push_back(0.55f + 0.4f * second.uvs[i]);
+        low.tangents.push_back(second.tangents[i]);
+        low.binormals.push_back(second.binormals[i]);
+    }
+    for (std::uint32_t i : second.indices) low.indices.push_back(base + i);
+    return nm::bake::bake(low, bumpyHigh(), s);
+}
+
+bool sameBytes(const nm::Image& a, const nm::Image& b) {
+    return a.pixels.size() == b.pixels.size() &&
+           std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(float)) == 0;
+}
+
+bool anyNaN(const nm::Image& image) {
+    for (float v : image.pixels)
+        if (!std::isfinite(v)) return true;
+    return false;
+}
+
+int runNmkit(const std::string& arguments, const std::filesystem::path& log) {
+    const std::string command = std::string(NMKIT_BIN_DIR) + "/nmkit bake " + arguments + " > " + log.string() + " 2>&1";
+    const int status = std::system(command.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string readText(const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+}  // namespace
+
+TEST(BakeDeterminism, OneAndManyThreadsGiveIdenticalBytes) {
+    const nm::bake::Maps one = bakeWithThreads(1);
+    const nm::bake::Maps three = bakeWithThreads(3);
+    const nm::bake::Maps again = bakeWithThreads(3);
+    EXPECT_TRUE(sameBytes(one.normals, three.normals));
+    EXPECT_TRUE(sameBytes(one.occlusion, three.occlusion));
+    EXPECT_TRUE(sameBytes(one.bentNormals, three.bentNormals));
+    EXPECT_TRUE(sameBytes(one.displacement, three.displacement));
+    EXPECT_EQ(one.coverage, three.coverage);
+    EXPECT_TRUE(sameBytes(three.normals, again.normals));
+    EXPECT_TRUE(sameBytes(three.occlusion, again.occlusion));
+    // The gutter between the charts was filled.
+    std::size_t dilated = 0;
+    for (auto c : one.coverage) dilated += c == 2;
+    EXPECT_GT(dilated, 0u);
+}
+
+TEST(BakeRaster, ConservativeCoverageTouchesEveryTexelOfASliver) {
+    // A sliver thinner than a texel that passes between texel centres still owns the texels it touches.
+    nm::Mesh m;
+    m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 0.01f, 0}};
+    m.uvs = {{0.0f, 0.52f}, {1.0f, 0.52f}, {1.0f, 0.53f}};
+    m.normals.assign(3, glm::vec3(0, 0, 1));
+    m.indices = {0, 1, 2};
+    const nm::bake::UvRaster r = nm::bake::rasterizeUvs(m, 16, 16);
+    // v in [0.52, 0.53] lies in row 7 (texel rows span v in [1-(y+1)/16, 1-y/16]).
+    int covered = 0;
+    for (int x = 0; x < 16; ++x) covered += r.at(x, 7).triangle == 0;
+    EXPECT_GE(covered, 15);
+    for (int x = 0; x < 16; ++x) EXPECT_LT(r.at(x, 7).distance, 0.75f);
+}
+
+TEST(BakeRobustness, DegenerateTrianglesNeverGiveNaN) {
+    nm::Mesh low = nm::test::flatPlane(0, 0, 1, 1, 0.0f, 2);
+    const auto n = static_cast<std::uint32_t>(low.positions.size());
+    // Zero uv area with valid positions.
+    low.positions.insert(low.positions.end(), {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}});
+    low.uvs.insert(low.uvs.end(), {{0.3f, 0.3f}, {0.3f, 0.3f}, {0.3f, 0.3f}});
+    // Zero 3D area and zero normals with a valid uv triangle.
+    low.positions.insert(low.positions.end(), {{0.5f, 0.5f, 0}, {0.5f, 0.5f, 0}, {0.5f, 0.5f, 0}});
+    low.uvs.insert(low.uvs.end(), {{0.6f, 0.6f}, {0.9f, 0.6f}, {0.6f, 0.9f}});
+    for (int k = 0; k < 6; ++k) {
+        low.normals.push_back(k < 3 ? glm::vec3(0, 0, 1) : glm::vec3(0.0f));
+        low.tangents.emplace_back(0.0f);
+        low.binormals.emplace_back(0.0f);
+    }
+    low.indices.insert(low.indices.end(), {n, n + 1, n + 2, n + 3, n + 4, n + 5});
+    nm::Mesh high = bumpyHigh();
+    // A zero-area high-poly triangle too.
+    high.indices.insert(high.indices.end(), {0, 0, 0});
+    for (auto space : {nm::bake::Space::Object, nm::bake::Space::Tangent}) {
+        nm::bake::Settings s;
+        s.width = s.height = 64;
+        s.space = space;
+        s.samples = 10;
+        s.occlusionRays = 16;
+        s.bentRays = 16;
+        s.displacement = true;
+        nm::bake::Stats stats;
+        const nm::bake::Maps maps = nm::bake::bake(low, high, s, &stats);
+        EXPECT_FALSE(anyNaN(maps.normals));
+        EXPECT_FALSE(anyNaN(maps.occlusion));
+        EXPECT_FALSE(anyNaN(maps.bentNormals));
+        EXPECT_FALSE(anyNaN(maps.displacement));
+        EXPECT_EQ(stats.degenerateUvTriangles, 1u);
+        for (std::size_t i = 0; i < maps.coverage.size(); ++i)
+            if (maps.coverage[i]) {
+                const float* p = maps.normals.pixels.data() + 3 * i;
+                EXPECT_NEAR(p[0] * p[0] + p[1] * p[1] + p[2] * p[2], 1.0f, 1e-4f);
+            }
+    }
+}
+
+TEST(BakeRobustness, MissesFallBackToTheLowPolyNormalAndAreCounted) {
+    const nm::Mesh low = nm::test::flatPlane(0, 0, 1, 1);
+    const nm::Mesh high = nm::test::flatPlane(5, 5, 6, 6);  // nowhere near
+    nm::bake::Settings s;
+    s.width = s.height = 8;
+    s.space = nm::bake::Space::Object;
+    nm::bake::Stats stats;
+    const nm::bake::Maps maps = nm::bake::bake(low, high, s, &stats);
+    EXPECT_EQ(stats.misses, 64u);
+    EXPECT_EQ(stats.hits, 0u);
+    EXPECT_EQ(maps.normals.at(3, 3)[2], 1.0f);
+}
+
+TEST(BakeRobustness, MaxDistanceAndFrontOnlyChooseHits) {
+    // Surfaces 0.1 below and 0.3 above the low plane.
+    const nm::Mesh low = nm::test::flatPlane(0, 0, 1, 1);
+    nm::Mesh high = nm::test::gridMesh(1, 1, -1, -1, 2, 2, [](float, float) { return -0.1f; },
+                                       [](float, float) { return glm::normalize(glm::vec3(1, 0, 1)); });
+    nm::test::appendMesh(high, nm::test::gridMesh(1, 1, -1, -1, 2, 2, [](float, float) { return 0.3f; },
+                                                  [](float, float) { return glm::normalize(glm::vec3(0, 1, 1)); }));
+    nm::bake::Settings s;
+    s.width = s.height = 4;
+    s.space = nm::bake::Space::Object;
+    s.displacement = true;
+    auto first = [&](const nm::bake::Settings& settings) {
+        const nm::bake::Maps m = nm::bake::bake(low, high, settings);
+        return std::pair{glm::vec3(m.normals.at(1, 1)[0], m.normals.at(1, 1)[1], m.normals.at(1, 1)[2]),
+                         *m.displacement.at(1, 1)};
+    };
+    auto [closest, d0] = first(s);
+    EXPECT_GT(closest.x, 0.7f);
+    EXPECT_NEAR(d0, -0.1f, 1e-5f);
+    s.frontOnly = true;
+    auto [front, d1] = first(s);
+    EXPECT_GT(front.y, 0.7f);
+    EXPECT_NEAR(d1, 0.3f, 1e-5f);
+    s.frontOnly = false;
+    s.rule = nm::bake::HitRule::Furthest;
+    auto [furthest, d2] = first(s);
+    EXPECT_GT(furthest.y, 0.7f);
+    EXPECT_NEAR(d2, 0.3f, 1e-5f);
+    s.rule = nm::bake::HitRule::Closest;
+    s.maxDistance = 0.05f;
+    auto [none, d3] = first(s);
+    EXPECT_EQ(none.z, 1.0f);
+    EXPECT_EQ(d3, 0.0f);
+    s.maxDistance = INFINITY;
+    s.extrusion = 0.5f;  // from 0.5 above, inwards: the surface at 0.3 first
+    auto [caged, d4] = first(s);
+    EXPECT_GT(caged.y, 0.7f);
+    EXPECT_NEAR(d4, 0.3f, 1e-5f);
+}
+
+TEST(BakeCli, BadInputsFailCleanlyWithoutOutput) {
+    const auto dir = nm::test::scratchDir();
+    const auto out = dir / "out.png";
+    nm::writeNmf(dir / "low.nmf", nm::test::flatPlane(0, 0, 1, 1));
+    nm::writeNmf(dir / "high.nmf", bumpyHigh());
+    struct Case {
+        std::string args, expect;
+    };
+    const std::vector<Case> cases = {
+        {(dir / "missing.nmf").string() + " " + (dir / "high.nmf").string() + " -o " + out.string(), "missing.nmf"},
+        {(dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " -o " + out.string() + " --size 0", "--size"},
+        {(dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " -o " + out.string() + " --space sideways",
+         "--space"},
+        {(dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " -o " + out.string() + " --bogus", "--bogus"},
+        {(dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " -o " + (dir / "out.tga").string() +
+             " --16bit --space object",
+         "16-bit"},
+        {(dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " -o " + (dir / "nodir" / "o.png").string() +
+             " --space object",
+         "o.png"},
+    };
+    for (const Case& c : cases) {
+        const int rc = runNmkit(c.args, dir / "log.txt");
+        const std::string log = readText(dir / "log.txt");
+        EXPECT_EQ(rc, 1) << c.args << "\n" << log;
+        EXPECT_NE(log.find("error:"), std::string::npos) << log;
+        EXPECT_NE(log.find(c.expect), std::string::npos) << log;
+        EXPECT_FALSE(std::filesystem::exists(out)) << c.args;
+        EXPECT_FALSE(std::filesystem::exists(dir / "out.tga")) << c.args;
+    }
+    std::size_t leftovers = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) leftovers += e.path().extension() == ".tmp";
+    EXPECT_EQ(leftovers, 0u);
+}
+
+TEST(BakeCli, WritesEveryMapKind) {
+    const auto dir = nm::test::scratchDir();
+    nm::writeNmf(dir / "low.nmf", nm::test::flatPlane(0, 0, 1, 1));
+    nm::writeNmf(dir / "high.nmf", bumpyHigh());
+    const std::string args = (dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " -o " +
+                             (dir / "n.png").string() + " --size 32 --space object --occlusion 16 --occlusion-out " +
+                             (dir / "ao.png").string() + " --bent 16 --bent-out " + (dir / "bent.png").string() +
+                             " --displacement-out " + (dir / "disp.exr").string() + " --samples 5 --json --16bit";
+    ASSERT_EQ(runNmkit(args, dir / "log.txt"), 0) << readText(dir / "log.txt");
+    EXPECT_NE(readText(dir / "log.txt").find("\"misses\": 0"), std::string::npos) << readText(dir / "log.txt");
+    for (const char* f : {"n.png", "ao.png", "bent.png", "disp.exr"}) EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+}
