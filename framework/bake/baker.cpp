@@ -135,7 +135,7 @@ class TileBaker {
 public:
     TileBaker(const Mesh& low, const RayScene& high, const Settings& settings, const UvRaster& raster, Maps& maps)
         : low_(low), high_(high), settings_(settings), raster_(raster), maps_(maps),
-          pattern_(texelSamplePattern(settings.samples)) {
+          pattern_(settings.sampleOffsets.empty() ? texelSamplePattern(settings.samples) : settings.sampleOffsets) {
         if (settings.occlusionRays > 0) occlusionPoints_ = hammersley(settings.occlusionRays);
         if (settings.bentRays > 0 && settings.bentRays != settings.occlusionRays) bentPoints_ = hammersley(settings.bentRays);
     }
@@ -239,9 +239,17 @@ private:
             if (!samples_[i].valid) continue;
             stats.rays += back ? 2 : 1;
             const RayAnswer& f = answers_[i];
+            const SurfaceSample& s = samples_[i];
             Hit front = f.t < kInf ? makeHit(f, extruded ? settings_.extrusion - f.t : f.t) : Hit{};
             Hit behind;
             if (back && answers_[n + i].t < kInf) behind = makeHit(answers_[n + i], -answers_[n + i].t);
+            // A hit facing away from the low-poly normal is skipped: walk on along that ray.
+            if (front.found && !accepted(front, s.normal)) {
+                const glm::vec3 origin = extruded ? s.position + settings_.extrusion * s.normal : s.position;
+                front = firstAccepted(origin, extruded ? -s.normal : s.normal, f.t, extruded, s.normal, stats);
+            }
+            if (behind.found && !accepted(behind, s.normal))
+                behind = firstAccepted(s.position, -s.normal, answers_[n + i].t, false, s.normal, stats, -1.0f);
             Hit& chosen = hits_[i];
             if (front.found && behind.found) {
                 const float df = std::abs(front.t), db = std::abs(behind.t);
@@ -250,6 +258,26 @@ private:
                 chosen = front.found ? front : behind;
             }
         }
+    }
+
+    bool accepted(const Hit& h, const glm::vec3& lowNormal) const {
+        return glm::dot(h.normal, lowNormal) > settings_.minNormalCosine;
+    }
+
+    // The first hit past distance `after` along a ray that passes the cutoff.
+    Hit firstAccepted(const glm::vec3& origin, const glm::vec3& dir, float after, bool extruded,
+                      const glm::vec3& lowNormal, Stats& stats, float sign = 1.0f) const {
+        const float step = 1e-6f * high_.extent();
+        float tnear = after + std::max(step, after * 1e-6f);
+        for (int layer = 0; layer < 64; ++layer) {
+            const RayAnswer a = intersectOne(high_.scene(), origin, dir, tnear, settings_.maxDistance);
+            ++stats.rays;
+            if (!(a.t < kInf)) break;
+            const Hit h = makeHit(a, extruded ? settings_.extrusion - a.t : sign * a.t);
+            if (h.found && accepted(h, lowNormal)) return h;
+            tnear = a.t + std::max(step, a.t * 1e-6f);
+        }
+        return {};
     }
 
     // Rules that need every hit along the line: walk each direction hit by hit.
@@ -268,7 +296,7 @@ private:
                     ++stats.rays;
                     if (!(a.t < kInf)) break;
                     Hit h = makeHit(a, side == 0 ? a.t : -a.t);
-                    if (h.found) candidates.push_back(h);
+                    if (h.found && accepted(h, s.normal)) candidates.push_back(h);
                     tnear = a.t + std::max(step, a.t * 1e-6f);
                 }
             }
@@ -473,6 +501,9 @@ void checkSettings(const Mesh& low, const Settings& s) {
     if (s.width < 1 || s.height < 1 || s.width > 32768 || s.height > 32768)
         throw Error(fmt::format("bake: the map size {}x{} is outside 1..32768", s.width, s.height));
     if (s.samples < 1 || s.samples > 1024) throw Error(fmt::format("bake: {} samples per texel is outside 1..1024", s.samples));
+    if (s.sampleOffsets.size() > 1024) throw Error("bake: more than 1024 sample offsets per texel");
+    for (const glm::vec2& o : s.sampleOffsets)
+        if (!(std::abs(o.x) <= 0.5f && std::abs(o.y) <= 0.5f)) throw Error("bake: sample offsets must lie inside the texel");
     if (s.occlusionRays < 0 || s.occlusionRays > 1 << 20 || s.bentRays < 0 || s.bentRays > 1 << 20)
         throw Error("bake: hemisphere ray counts must be from 0 to 1048576");
     if (!(s.maxDistance > 0.0f)) throw Error("bake: the maximum distance must be positive");
@@ -515,7 +546,7 @@ Maps bake(const Mesh& lowIn, const Mesh& highIn, const Settings& settings, Stats
     if (settings.displacement) maps.displacement = Image(settings.width, settings.height, 1, 0.0f);
     maps.coverage.assign(static_cast<std::size_t>(settings.width) * settings.height, 0);
 
-    const UvRaster raster = rasterizeUvs(*low, settings.width, settings.height);
+    const UvRaster raster = rasterizeUvs(*low, settings.width, settings.height, settings.conservative);
     const RayScene scene(*high);
 
     const int tilesX = (settings.width + kTile - 1) / kTile, tilesY = (settings.height + kTile - 1) / kTile;

@@ -38,6 +38,14 @@ struct Settings {
     // > 0: rays start this far out along the low-poly normal and go inwards (a uniform cage).
     float extrusion = 0.0f;
     int samples = 1;          // per texel (ATI sizes 5, 10, ..., 122 give a stratified grid + centre)
+    // Explicit sub-texel sample offsets in texel units (centre = (0,0)); when set, `samples` is ignored.
+    std::vector<glm::vec2> sampleOffsets;
+    // Hits whose high-poly normal has a cosine to the low-poly normal at or below this are skipped
+    // (ATI's cutoff angle; it uses 0.1). The default accepts every hit.
+    float minNormalCosine = -2.0f;
+    // Conservative coverage: texels a triangle touches but whose centre lies outside it are baked at the
+    // nearest point of the triangle (ATI's edge copy). false: only texels whose centre is inside.
+    bool conservative = true;
     int occlusionRays = 0;    // 0: no occlusion map
     int bentRays = 0;         // 0: no bent-normal map
     bool displacement = false;

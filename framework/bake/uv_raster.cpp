@@ -53,7 +53,7 @@ glm::dvec3 nearestBarycentrics(const UvTriangle& tri, const glm::dvec2& point, d
     return bary;
 }
 
-UvRaster rasterizeUvs(const Mesh& mesh, int width, int height) {
+UvRaster rasterizeUvs(const Mesh& mesh, int width, int height, bool conservative) {
     UvRaster raster;
     raster.width = width;
     raster.height = height;
@@ -92,6 +92,7 @@ UvRaster rasterizeUvs(const Mesh& mesh, int width, int height) {
                 if (separated) continue;
                 double distance = 0.0;
                 nearestBarycentrics(tri, c, &distance);
+                if (!conservative && distance > 0.0) continue;
                 TexelOwner& owner = raster.owners[static_cast<std::size_t>(y) * width + x];
                 const float d = static_cast<float>(distance);
                 if (owner.triangle < 0 || d < owner.distance) owner = {static_cast<std::int32_t>(t), d};

@@ -36,6 +36,7 @@ struct UvRaster {
 };
 
 // Owner rules (deterministic): the smallest distance wins; on a tie the lower triangle index wins.
-UvRaster rasterizeUvs(const Mesh& mesh, int width, int height);
+// conservative = false keeps only texels whose centre lies inside a triangle.
+UvRaster rasterizeUvs(const Mesh& mesh, int width, int height, bool conservative = true);
 
 }  // namespace nm::bake
