@@ -18,6 +18,7 @@
 #include "bake/sampling.h"
 #include "bake/uv_raster.h"
 #include "core/error.h"
+#include "geometry/normals.h"
 
 namespace nm::bake {
 
@@ -30,17 +31,6 @@ glm::vec3 safeNormalize(const glm::vec3& v, const glm::vec3& fallback) {
     const float len2 = glm::dot(v, v);
     if (len2 > 1e-30f && std::isfinite(len2)) return v / std::sqrt(len2);
     return fallback;
-}
-
-// Smooth area-weighted vertex normals for meshes that come without any.
-void computeVertexNormals(Mesh& mesh) {
-    mesh.normals.assign(mesh.vertexCount(), glm::vec3(0.0f));
-    for (std::size_t t = 0; t < mesh.triangleCount(); ++t) {
-        const std::uint32_t* i = &mesh.indices[3 * t];
-        const glm::vec3 n = glm::cross(mesh.positions[i[1]] - mesh.positions[i[0]], mesh.positions[i[2]] - mesh.positions[i[0]]);
-        for (int k = 0; k < 3; ++k) mesh.normals[i[k]] += n;
-    }
-    for (glm::vec3& n : mesh.normals) n = safeNormalize(n, glm::vec3(0.0f));
 }
 
 // One surface sample on the low-poly mesh.
@@ -525,12 +515,12 @@ Maps bake(const Mesh& lowIn, const Mesh& highIn, const Settings& settings, Stats
     const Mesh* high = &highIn;
     if (!lowIn.hasNormals()) {
         lowCopy = lowIn;
-        computeVertexNormals(lowCopy);
+        computeSmoothNormals(lowCopy);
         low = &lowCopy;
     }
     if (!highIn.hasNormals()) {
         highCopy = highIn;
-        computeVertexNormals(highCopy);
+        computeSmoothNormals(highCopy);
         high = &highCopy;
     }
 

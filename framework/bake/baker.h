@@ -86,7 +86,7 @@ struct Maps {
 
 // Throws nm::Error when the low-poly mesh has no uvs, when tangent space is asked for and the low-poly
 // mesh has no tangent frames, or when a setting is out of range. Meshes without normals get smooth
-// area-weighted vertex normals.
+// area-weighted vertex normals (nm::computeSmoothNormals).
 Maps bake(const Mesh& low, const Mesh& high, const Settings& settings, Stats* stats = nullptr);
 
 // n -> n * 0.5 + 0.5, with `background` where coverage is 0. Alpha (when `alpha` is not empty) is

@@ -15,6 +15,8 @@
 #include "io/image.h"
 #include "io/mesh_io.h"
 #include "core/path_util.h"
+#include "geometry/normals.h"
+#include "geometry/tangent_frames.h"
 
 namespace {
 
@@ -51,7 +53,7 @@ int run(int argc, char** argv) {
     nm::ArgParser args(argv[0],
                        "Bakes the high-poly surface into the low-poly uv layout. Maps follow the OpenGL/glTF\n"
                        "convention: uv (0,0) at the bottom left, tangent-space green = +bitangent (+Y), n*0.5+0.5.");
-    args.positional("LOW", "low-poly mesh with uvs (.nmf, ...)", &lowPath)
+    args.positional("LOW", "low-poly mesh with uvs (.nmf, .obj)", &lowPath)
         .positional("HIGH", "high-poly mesh in the same space", &highPath)
         .option("--output", "OUT", "(or -o) normal map (.png, .tga, .exr); occlusion goes into its alpha unless --occlusion-out",
                 [&](const std::string& v) { outPath = v; })
@@ -113,8 +115,12 @@ int run(int argc, char** argv) {
     if (!low.hasUvs()) nm::fail(lowPath, "the low-poly mesh has no uvs to bake into");
     nm::Mesh high = nm::readMesh(highPath);
     nm::validate(high, highPath);
-    if (s.space == nm::bake::Space::Tangent && !low.hasTangentFrames())
-        nm::fail(lowPath, "tangent space needs tangent frames on the low-poly mesh; use --space object");
+    // Tangent space uses the frames the mesh carries (OBJ vx) or, without any, the ones `nmkit convert`
+    // would write, so renderer and baker agree by construction.
+    if (s.space == nm::bake::Space::Tangent && !low.hasTangentFrames()) {
+        if (!low.hasNormals()) nm::computeSmoothNormals(low);
+        nm::computeTangentFrames(low);
+    }
     if (isatty(fileno(stderr)) && !json) s.progress = printProgress;
 
     nm::bake::Stats stats;
