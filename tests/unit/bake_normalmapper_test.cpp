@@ -1,0 +1,96 @@
+// The ATI-compatible command line: parity with ATI's own output for its AddedBump sample, flags,
+// and clean failures.
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "io/image.h"
+#include "support/test_data.h"
+
+namespace {
+
+int runNormalMapper(const std::string& arguments, const std::filesystem::path& log) {
+    const std::string command = std::string(NMKIT_BIN_DIR) + "/normalmapper " + arguments + " > " + log.string() + " 2>&1";
+    const int status = std::system(command.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string readText(const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+std::string ati(const char* name) { return nm::test::sharedData(std::string("ati/") + name).string(); }
+
+}  // namespace
+
+// ATI truncates when it quantises and we round, which alone accounts for about 0.2 deg of the mean.
+TEST(NormalMapper, AddedBumpMatchesAtiOutput) {
+    NMKIT_REQUIRE_SHARED("ati/AddedBumpOutput.tga");
+    const auto dir = nm::test::scratchDir();
+    const auto out = dir / "out.tga";
+    const std::string args = ati("AddedBumpL.nmf") + " " + ati("AddedBumpH.nmf") + " 1024 1024 " + ati("AddedBump.tga") +
+                             " 1 " + out.string();
+    ASSERT_EQ(runNormalMapper(args, dir / "log.txt"), 0) << readText(dir / "log.txt");
+    const nm::Image ours = nm::readImage(out), reference = nm::readImage(ati("AddedBumpOutput.tga"));
+    ASSERT_EQ(ours.width, reference.width);
+    ASSERT_EQ(ours.height, reference.height);
+    std::vector<double> errors;
+    for (int y = 0; y < ours.height; ++y)
+        for (int x = 0; x < ours.width; ++x) {
+            const float *p = ours.at(x, y), *q = reference.at(x, y);
+            double a[3], b[3], dot = 0, la = 0, lb = 0;
+            for (int c = 0; c < 3; ++c) {
+                a[c] = 2.0 * p[c] - 1.0;
+                b[c] = 2.0 * q[c] - 1.0;
+                dot += a[c] * b[c];
+                la += a[c] * a[c];
+                lb += b[c] * b[c];
+            }
+            errors.push_back(std::acos(std::clamp(dot / std::sqrt(la * lb), -1.0, 1.0)) * 57.29577951308232);
+        }
+    std::sort(errors.begin(), errors.end());
+    double mean = 0;
+    for (double e : errors) mean += e;
+    mean /= static_cast<double>(errors.size());
+    const double p99 = errors[errors.size() * 99 / 100];
+    std::printf("  AddedBump vs ATI: mean %.3f deg, p99 %.3f deg\n", mean, p99);
+    EXPECT_LE(mean, 1.0);
+    EXPECT_LE(p99, 2.0);
+}
+
+TEST(NormalMapper, OcclusionGoesIntoAlphaAndWorldSpaceIsFlatUp) {
+    NMKIT_REQUIRE_SHARED("ati/AddedBumpL.nmf");
+    const auto dir = nm::test::scratchDir();
+    const auto out = dir / "ao.tga";
+    // The low-res plane onto itself: every normal is +Y in world space and nothing occludes.
+    const std::string args = "-wrq " + ati("AddedBumpL.nmf") + " " + ati("AddedBumpL.nmf") + " 64 64 " + out.string();
+    ASSERT_EQ(runNormalMapper(args, dir / "log.txt"), 0) << readText(dir / "log.txt");
+    const nm::Image image = nm::readImage(out);
+    ASSERT_EQ(image.channels, 4);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) {
+            const float* p = image.at(x, y);
+            EXPECT_NEAR(p[1], 1.0f, 1e-6f);
+            EXPECT_EQ(p[3], 1.0f);
+        }
+}
+
+TEST(NormalMapper, BadCommandLinesFailWithoutOutput) {
+    NMKIT_REQUIRE_SHARED("ati/AddedBumpL.nmf");
+    const auto dir = nm::test::scratchDir();
+    const auto out = dir / "o.tga";
+    const std::string meshes = ati("AddedBumpL.nmf") + " " + ati("AddedBumpH.nmf");
+    for (const std::string& args : {meshes + " 64 " + out.string(), "-v " + meshes + " 64 64 " + out.string(),
+                                    "-j " + meshes + " 64 64 " + out.string(), meshes + " 64 sixty " + out.string(),
+                                    ati("missing.nmf") + " " + ati("AddedBumpH.nmf") + " 64 64 " + out.string(),
+                                    "-m " + meshes + " 64 64 " + out.string()}) {
+        EXPECT_EQ(runNormalMapper(args, dir / "log.txt"), 1) << args;
+        EXPECT_NE(readText(dir / "log.txt").find("error:"), std::string::npos) << readText(dir / "log.txt");
+        EXPECT_FALSE(std::filesystem::exists(out)) << args;
+    }
+}
