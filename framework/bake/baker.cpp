@@ -71,7 +71,7 @@ void intersectPackets(RTCScene scene, const RayQuery* queries, std::size_t count
     for (std::size_t first = 0; first < count; first += 16) {
         const std::size_t n = std::min<std::size_t>(16, count - first);
         for (std::size_t j = 0; j < 16; ++j) {
-            if (j >= n || !(queries[first + j].tfar > 0.0f)) {
+            if (j >= n || !(queries[first + j].tfar >= 0.0f)) {  // tfar < 0: no ray
                 valid[j] = 0;
                 continue;
             }
@@ -142,10 +142,18 @@ public:
         samples_.assign(texels_.size() * s, SurfaceSample{});
         for (std::size_t i = 0; i < texels_.size(); ++i) {
             const auto [x, y] = texels_[i];
-            const std::uint32_t tri = static_cast<std::uint32_t>(raster_.at(x, y).triangle);
+            const TexelOwner& owner = raster_.at(x, y);
+            const std::uint32_t tri = static_cast<std::uint32_t>(owner.triangle);
+            if (s == 1 && pattern_[0] == glm::vec2(0.0f)) {
+                samples_[i] = surfaceSample(tri, owner.barycentrics);
+                continue;
+            }
             const UvTriangle uvTri = uvTriangle(low_, tri, raster_.width, raster_.height);
-            for (std::size_t k = 0; k < s; ++k)
-                samples_[i * s + k] = surfaceSample(tri, uvTri, glm::dvec2(x, y) + glm::dvec2(pattern_[k]));
+            for (std::size_t k = 0; k < s; ++k) {
+                double distance = 0.0;
+                const glm::dvec3 b = nearestBarycentrics(uvTri, glm::dvec2(x, y) + glm::dvec2(pattern_[k]), &distance);
+                samples_[i * s + k] = surfaceSample(tri, glm::vec3(b));
+            }
         }
         stats.samples += samples_.size();
 
@@ -159,11 +167,8 @@ public:
     }
 
 private:
-    SurfaceSample surfaceSample(std::uint32_t tri, const UvTriangle& uvTri, const glm::dvec2& point) const {
+    SurfaceSample surfaceSample(std::uint32_t tri, const glm::vec3& b) const {
         SurfaceSample out;
-        double distance = 0.0;
-        const glm::dvec3 bd = nearestBarycentrics(uvTri, point, &distance);
-        const glm::vec3 b(bd);
         const std::uint32_t* idx = &low_.indices[3 * tri];
         const glm::vec3 &p0 = low_.positions[idx[0]], &p1 = low_.positions[idx[1]], &p2 = low_.positions[idx[2]];
         out.position = b.x * p0 + b.y * p1 + b.z * p2;
@@ -216,15 +221,23 @@ private:
         answers_.resize(queries_.size());
         for (std::size_t i = 0; i < n; ++i) {
             const SurfaceSample& s = samples_[i];
-            const float tfar = s.valid ? settings_.maxDistance : 0.0f;
-            if (extruded) {
-                queries_[i] = {s.position + settings_.extrusion * s.normal, -s.normal, tfar};
-                continue;
-            }
-            queries_[i] = {s.position, s.normal, tfar};
-            if (back) queries_[n + i] = {s.position, -s.normal, tfar};
+            const float tfar = s.valid ? settings_.maxDistance : -1.0f;
+            queries_[i] = extruded ? RayQuery{s.position + settings_.extrusion * s.normal, -s.normal, tfar}
+                                   : RayQuery{s.position, s.normal, tfar};
         }
-        intersectPackets(high_.scene(), queries_.data(), queries_.size(), answers_.data());
+        intersectPackets(high_.scene(), queries_.data(), n, answers_.data());
+        if (back) {
+            // Behind, only hits no further than the one in front can win: bound the search by it.
+            for (std::size_t i = 0; i < n; ++i) {
+                const SurfaceSample& s = samples_[i];
+                const bool cutoff = settings_.minNormalCosine > -1.0f;
+                const float front = answers_[i].t < kInf && (!cutoff || accepted(makeHit(answers_[i], answers_[i].t), s.normal))
+                                        ? answers_[i].t
+                                        : settings_.maxDistance;
+                queries_[n + i] = {s.position, -s.normal, s.valid ? std::min(front, settings_.maxDistance) : -1.0f};
+            }
+            intersectPackets(high_.scene(), queries_.data() + n, n, answers_.data() + n);
+        }
         for (std::size_t i = 0; i < n; ++i) {
             if (!samples_[i].valid) continue;
             stats.rays += back ? 2 : 1;

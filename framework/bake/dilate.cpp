@@ -34,40 +34,52 @@ void averageScalar(Image& image, int x, int y, const int* nx, const int* ny, int
 
 std::uint64_t dilate(Maps& maps, int passes) {
     const int w = maps.width, h = maps.height;
+    auto index = [w](int x, int y) { return static_cast<std::size_t>(y) * w + x; };
+    // The frontier: background texels with a filled 8-neighbour, in row-major order.
+    std::vector<std::uint8_t> queued(maps.coverage.size(), 0);
+    std::vector<std::uint32_t> frontier, next;
+    auto enqueueNeighbours = [&](int x, int y, std::vector<std::uint32_t>& into) {
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                const int sx = x + dx, sy = y + dy;
+                if (sx < 0 || sy < 0 || sx >= w || sy >= h) continue;
+                const std::size_t i = index(sx, sy);
+                if (maps.coverage[i] || queued[i]) continue;
+                queued[i] = 1;
+                into.push_back(static_cast<std::uint32_t>(i));
+            }
+    };
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            if (maps.coverage[index(x, y)]) enqueueNeighbours(x, y, frontier);
+
     std::uint64_t filled = 0;
-    std::vector<std::uint8_t> before;
-    for (int pass = 0; pass < passes; ++pass) {
-        before = maps.coverage;
-        std::vector<std::uint32_t> rowFilled(static_cast<std::size_t>(h), 0);
-        tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
-            for (int y = rows.begin(); y != rows.end(); ++y) {
-                for (int x = 0; x < w; ++x) {
-                    if (before[static_cast<std::size_t>(y) * w + x]) continue;
-                    int nx[8], ny[8], count = 0;
-                    for (int dy = -1; dy <= 1; ++dy)
-                        for (int dx = -1; dx <= 1; ++dx) {
-                            const int sx = x + dx, sy = y + dy;
-                            if ((dx || dy) && sx >= 0 && sy >= 0 && sx < w && sy < h &&
-                                before[static_cast<std::size_t>(sy) * w + sx]) {
-                                nx[count] = sx;
-                                ny[count] = sy;
-                                ++count;
-                            }
+    for (int pass = 0; pass < passes && !frontier.empty(); ++pass) {
+        // Every frontier texel reads only texels filled before this pass, so the order does not matter.
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, frontier.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t k = r.begin(); k != r.end(); ++k) {
+                const int x = static_cast<int>(frontier[k] % w), y = static_cast<int>(frontier[k] / w);
+                int nx[8], ny[8], count = 0;
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dx = -1; dx <= 1; ++dx) {
+                        const int sx = x + dx, sy = y + dy;
+                        if ((dx || dy) && sx >= 0 && sy >= 0 && sx < w && sy < h && maps.coverage[index(sx, sy)]) {
+                            nx[count] = sx;
+                            ny[count] = sy;
+                            ++count;
                         }
-                    if (count == 0) continue;
-                    averageVector(maps.normals, x, y, nx, ny, count);
-                    averageVector(maps.bentNormals, x, y, nx, ny, count);
-                    averageScalar(maps.occlusion, x, y, nx, ny, count);
-                    averageScalar(maps.displacement, x, y, nx, ny, count);
-                    maps.coverage[static_cast<std::size_t>(y) * w + x] = 2;
-                    ++rowFilled[static_cast<std::size_t>(y)];
-                }
+                    }
+                averageVector(maps.normals, x, y, nx, ny, count);
+                averageVector(maps.bentNormals, x, y, nx, ny, count);
+                averageScalar(maps.occlusion, x, y, nx, ny, count);
+                averageScalar(maps.displacement, x, y, nx, ny, count);
             }
         });
-        std::uint64_t thisPass = 0;
-        for (std::uint32_t n : rowFilled) thisPass += n;
-        if (thisPass == 0) break;
-        filled += thisPass;
+        for (std::uint32_t i : frontier) maps.coverage[i] = 2;
+        filled += frontier.size();
+        next.clear();
+        for (std::uint32_t i : frontier) enqueueNeighbours(static_cast<int>(i % w), static_cast<int>(i / w), next);
+        std::swap(frontier, next);
     }
     return filled;
 }

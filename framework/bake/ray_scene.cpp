@@ -34,7 +34,7 @@ RayScene::RayScene(const Mesh& mesh) : mesh_(mesh) {
     rtcSetDeviceErrorFunction(device_, onEmbreeError, &lastError_);
 
     scene_ = rtcNewScene(device_);
-    rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
+    rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
     // Robust mode: rays through shared edges and vertices do not slip between triangles.
     rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
     RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);

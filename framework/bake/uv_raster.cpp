@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/parallel_for.h>
+
 namespace nm::bake {
 
 namespace {
@@ -59,46 +61,61 @@ UvRaster rasterizeUvs(const Mesh& mesh, int width, int height, bool conservative
     raster.height = height;
     raster.owners.assign(static_cast<std::size_t>(width) * height, TexelOwner{});
     if (!mesh.hasUvs()) return raster;
+    std::vector<UvTriangle> triangles(mesh.triangleCount());
+    std::vector<glm::ivec4> boxes(mesh.triangleCount());  // x0, y0, x1, y1 in texels; empty when x0 > x1
     for (std::size_t t = 0; t < mesh.triangleCount(); ++t) {
         const UvTriangle tri = uvTriangle(mesh, t, width, height);
+        triangles[t] = tri;
+        boxes[t] = glm::ivec4(1, 1, 0, 0);
         if (tri.degenerate) {
             ++raster.degenerateTriangles;
             continue;
         }
-        glm::dvec2 lo = glm::min(glm::min(tri.p[0], tri.p[1]), tri.p[2]);
-        glm::dvec2 hi = glm::max(glm::max(tri.p[0], tri.p[1]), tri.p[2]);
-        // Texel squares reach 0.5 beyond their centres.
-        const int x0 = std::max(0, static_cast<int>(std::ceil(lo.x - 0.5)));
-        const int y0 = std::max(0, static_cast<int>(std::ceil(lo.y - 0.5)));
-        const int x1 = std::min(width - 1, static_cast<int>(std::floor(hi.x + 0.5)));
-        const int y1 = std::min(height - 1, static_cast<int>(std::floor(hi.y + 0.5)));
-        if (x0 > x1 || y0 > y1) continue;
-        // Edge functions with inward normals, for the separating-axis test against each texel square.
-        const double orientation = cross2(tri.p[1] - tri.p[0], tri.p[2] - tri.p[0]) > 0.0 ? 1.0 : -1.0;
-        glm::dvec2 normal[3];
-        double offset[3], reach[3];
-        for (int k = 0; k < 3; ++k) {
-            const glm::dvec2 a = tri.p[k], b = tri.p[(k + 1) % 3];
-            normal[k] = orientation * glm::dvec2(-(b.y - a.y), b.x - a.x);
-            offset[k] = -glm::dot(normal[k], a);
-            reach[k] = 0.5 * (std::abs(normal[k].x) + std::abs(normal[k].y));
-        }
-        for (int y = y0; y <= y1; ++y) {
-            for (int x = x0; x <= x1; ++x) {
-                const glm::dvec2 c(x, y);
-                bool separated = false;
-                for (int k = 0; k < 3 && !separated; ++k)
-                    separated = glm::dot(normal[k], c) + offset[k] + reach[k] < 0.0;
-                if (separated) continue;
-                double distance = 0.0;
-                nearestBarycentrics(tri, c, &distance);
-                if (!conservative && distance > 0.0) continue;
-                TexelOwner& owner = raster.owners[static_cast<std::size_t>(y) * width + x];
-                const float d = static_cast<float>(distance);
-                if (owner.triangle < 0 || d < owner.distance) owner = {static_cast<std::int32_t>(t), d};
+        const glm::dvec2 lo = glm::min(glm::min(tri.p[0], tri.p[1]), tri.p[2]);
+        const glm::dvec2 hi = glm::max(glm::max(tri.p[0], tri.p[1]), tri.p[2]);
+        // Texel squares reach 0.5 beyond their centres; clamp before converting so huge uvs stay in range.
+        auto clampTo = [](double v, int n) { return std::clamp(v, -1.0, static_cast<double>(n)); };
+        boxes[t] = glm::ivec4(std::max(0, static_cast<int>(std::ceil(clampTo(lo.x - 0.5, width)))),
+                              std::max(0, static_cast<int>(std::ceil(clampTo(lo.y - 0.5, height)))),
+                              std::min(width - 1, static_cast<int>(std::floor(clampTo(hi.x + 0.5, width)))),
+                              std::min(height - 1, static_cast<int>(std::floor(clampTo(hi.y + 0.5, height)))));
+    }
+    constexpr int kBand = 16;
+    const int bands = (height + kBand - 1) / kBand;
+    tbb::parallel_for(0, bands, [&](int band) {
+        const int by0 = band * kBand, by1 = std::min(height - 1, by0 + kBand - 1);
+        for (std::size_t t = 0; t < triangles.size(); ++t) {
+            const glm::ivec4 box = boxes[t];
+            const int y0 = std::max(box.y, by0), y1 = std::min(box.w, by1);
+            if (box.x > box.z || y0 > y1) continue;
+            const UvTriangle& tri = triangles[t];
+            // Edge functions with inward normals, for the separating-axis test against each texel square.
+            const double orientation = cross2(tri.p[1] - tri.p[0], tri.p[2] - tri.p[0]) > 0.0 ? 1.0 : -1.0;
+            glm::dvec2 normal[3];
+            double offset[3], reach[3];
+            for (int k = 0; k < 3; ++k) {
+                const glm::dvec2 a = tri.p[k], b = tri.p[(k + 1) % 3];
+                normal[k] = orientation * glm::dvec2(-(b.y - a.y), b.x - a.x);
+                offset[k] = -glm::dot(normal[k], a);
+                reach[k] = 0.5 * (std::abs(normal[k].x) + std::abs(normal[k].y));
+            }
+            for (int y = y0; y <= y1; ++y) {
+                for (int x = box.x; x <= box.z; ++x) {
+                    const glm::dvec2 c(x, y);
+                    bool separated = false;
+                    for (int k = 0; k < 3 && !separated; ++k)
+                        separated = glm::dot(normal[k], c) + offset[k] + reach[k] < 0.0;
+                    if (separated) continue;
+                    double distance = 0.0;
+                    const glm::dvec3 bary = nearestBarycentrics(tri, c, &distance);
+                    if (!conservative && distance > 0.0) continue;
+                    TexelOwner& owner = raster.owners[static_cast<std::size_t>(y) * width + x];
+                    const float d = static_cast<float>(distance);
+                    if (owner.triangle < 0 || d < owner.distance) owner = {static_cast<std::int32_t>(t), d, glm::vec3(bary)};
+                }
             }
         }
-    }
+    });
     return raster;
 }
 

@@ -14,6 +14,7 @@ namespace nm::bake {
 struct TexelOwner {
     std::int32_t triangle = -1;  // -1: no triangle touches the texel
     float distance = 0.0f;       // texels from the centre to the triangle (0: centre inside)
+    glm::vec3 barycentrics{0.0f};  // of the triangle's point nearest the texel centre
 };
 
 // A triangle's corners in texel coordinates, where texel (x, y) has its centre at (x, y).
@@ -36,6 +37,7 @@ struct UvRaster {
 };
 
 // Owner rules (deterministic): the smallest distance wins; on a tie the lower triangle index wins.
+// Rows are rasterised in parallel bands, each visiting triangles in index order.
 // conservative = false keeps only texels whose centre lies inside a triangle.
 UvRaster rasterizeUvs(const Mesh& mesh, int width, int height, bool conservative = true);
 
