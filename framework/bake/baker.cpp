@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <memory>
 #include <cmath>
 #include <mutex>
 
@@ -12,6 +13,7 @@
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include "bake/dilate.h"
 #include "bake/ray_scene.h"
@@ -549,8 +551,16 @@ Maps bake(const Mesh& lowIn, const Mesh& highIn, const Settings& settings, Stats
     if (settings.displacement) maps.displacement = Image(settings.width, settings.height, 1, 0.0f);
     maps.coverage.assign(static_cast<std::size_t>(settings.width) * settings.height, 0);
 
-    const UvRaster raster = rasterizeUvs(*low, settings.width, settings.height, settings.conservative);
-    const RayScene scene(*high);
+    // The BVH builds on one thread (deterministic layout) while the other cores rasterise the uvs.
+    std::unique_ptr<RayScene> scenePtr;
+    UvRaster raster;
+    arena.execute([&] {
+        tbb::task_group group;
+        group.run([&] { scenePtr = std::make_unique<RayScene>(*high); });
+        raster = rasterizeUvs(*low, settings.width, settings.height, settings.conservative);
+        group.wait();
+    });
+    const RayScene& scene = *scenePtr;
 
     const int tilesX = (settings.width + kTile - 1) / kTile, tilesY = (settings.height + kTile - 1) / kTile;
     const int tileCount = tilesX * tilesY;

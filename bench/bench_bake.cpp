@@ -1,0 +1,247 @@
+// Baking speed: texels/s and rays/s of whole bakes (BVH build, uv raster, rays, dilation), and the bare
+// Embree rate for the same rays (the limit). Run build/bin/bench_bake; the README of the issue quotes
+// ATI NormalMapper 3.2 (bunny 1024^2 object space 4.4 s; 256^2 with 261 occlusion rays 80 s) and
+// Blender 3.4 Cycles (1024^2 object space 1.05 s; 1024^2 occlusion at 64 samples 14 s) on 2 cores.
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "bake/baker.h"
+#include "bake/ray_scene.h"
+#include "bake/sampling.h"
+#include "bake/uv_raster.h"
+#include "geometry/normals.h"
+#include "geometry/tangent_frames.h"
+#include "io/mesh_io.h"
+
+namespace {
+
+struct Pair {
+    nm::Mesh low, high;
+    bool ok = false;
+};
+
+const Pair& meshes(const std::string& low, const std::string& high) {
+    static std::map<std::string, Pair> cache;
+    auto [it, fresh] = cache.try_emplace(low + "|" + high);
+    if (fresh) {
+        const std::filesystem::path root(NMKIT_SHARED_DATA);
+        if (std::filesystem::exists(root / low) && std::filesystem::exists(root / high)) {
+            it->second.low = nm::readMesh(root / low);
+            it->second.high = nm::readMesh(root / high);
+            if (!it->second.low.hasNormals()) nm::computeSmoothNormals(it->second.low);
+            if (!it->second.high.hasNormals()) nm::computeSmoothNormals(it->second.high);
+            nm::computeTangentFrames(it->second.low);
+            it->second.ok = true;
+        }
+    }
+    return it->second;
+}
+
+const char* kBumpLow = "ati/AddedBumpL.nmf";
+const char* kBumpHigh = "ati/AddedBumpH.nmf";
+const char* kBunnyLow = "models/bunny-low-4800.obj";
+const char* kBunnyHigh = "models/stanford-bunny.obj";
+
+void bakeCase(benchmark::State& state, const char* low, const char* high, int size, nm::bake::Space space, int samples,
+              int occlusionRays) {
+    const Pair& m = meshes(low, high);
+    if (!m.ok) {
+        state.SkipWithError("shared data not present");
+        return;
+    }
+    nm::bake::Settings s;
+    s.width = s.height = size;
+    s.space = space;
+    s.samples = samples;
+    s.occlusionRays = occlusionRays;
+    nm::bake::Stats stats;
+    double texels = 0, rays = 0;
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(nm::bake::bake(m.low, m.high, s, &stats));
+        texels += static_cast<double>(stats.coveredTexels);
+        rays += static_cast<double>(stats.rays + stats.occlusionRays);
+    }
+    state.counters["texels/s"] = benchmark::Counter(texels, benchmark::Counter::kIsRate);
+    state.counters["rays/s"] = benchmark::Counter(rays, benchmark::Counter::kIsRate);
+    state.counters["rays"] = static_cast<double>(stats.rays + stats.occlusionRays);
+}
+
+// The baker's rays without the baker: centre samples of every covered texel, cast forwards, then
+// backwards bounded by the front hit, in 16-ray packets; hemisphere rays from the chosen hits as streams.
+// All cores, like the baker.
+struct BareRays {
+    std::vector<glm::vec3> origin, direction;
+};
+
+BareRays normalRays(const nm::Mesh& low, int size) {
+    const nm::bake::UvRaster raster = nm::bake::rasterizeUvs(low, size, size);
+    BareRays rays;
+    for (const nm::bake::TexelOwner& o : raster.owners) {
+        if (o.triangle < 0) continue;
+        const std::uint32_t* i = &low.indices[3 * static_cast<std::size_t>(o.triangle)];
+        const glm::vec3 b = o.barycentrics;
+        rays.origin.push_back(b.x * low.positions[i[0]] + b.y * low.positions[i[1]] + b.z * low.positions[i[2]]);
+        rays.direction.push_back(glm::normalize(b.x * low.normals[i[0]] + b.y * low.normals[i[1]] + b.z * low.normals[i[2]]));
+    }
+    return rays;
+}
+
+void trace16(RTCScene scene, const BareRays& rays, float sign, const std::vector<float>& tfar, std::vector<float>& t,
+             std::vector<std::uint32_t>& prim) {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    const std::size_t n = rays.origin.size();
+    t.assign(n, INFINITY);
+    prim.assign(n, 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, (n + 15) / 16, 64), [&](const tbb::blocked_range<std::size_t>& r) {
+    nm::bake::enableFlushToZero();
+    RTCIntersectContext ctx = context;
+    RTCRayHit16 p;
+    alignas(64) int valid[16];
+    for (std::size_t f = 16 * r.begin(); f < std::min(n, 16 * r.end()); f += 16) {
+        for (std::size_t j = 0; j < 16; ++j) {
+            const std::size_t k = f + j;
+            valid[j] = k < n ? -1 : 0;
+            if (k >= n) continue;
+            p.ray.org_x[j] = rays.origin[k].x;
+            p.ray.org_y[j] = rays.origin[k].y;
+            p.ray.org_z[j] = rays.origin[k].z;
+            p.ray.dir_x[j] = sign * rays.direction[k].x;
+            p.ray.dir_y[j] = sign * rays.direction[k].y;
+            p.ray.dir_z[j] = sign * rays.direction[k].z;
+            p.ray.tnear[j] = 0.0f;
+            p.ray.tfar[j] = tfar.empty() ? INFINITY : tfar[k];
+            p.ray.time[j] = 0.0f;
+            p.ray.mask[j] = 0xFFFFFFFFu;
+            p.ray.id[j] = static_cast<unsigned>(j);
+            p.ray.flags[j] = 0;
+            p.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
+        }
+        rtcIntersect16(valid, scene, &ctx, &p);
+        for (std::size_t j = 0; j < 16 && f + j < n; ++j)
+            if (p.hit.geomID[j] != RTC_INVALID_GEOMETRY_ID) {
+                t[f + j] = p.ray.tfar[j];
+                prim[f + j] = p.hit.primID[j];
+            }
+    }
+    });
+}
+
+void bareEmbree(benchmark::State& state, const char* low, const char* high, int size, int occlusionRays, bool packets = false) {
+    const Pair& m = meshes(low, high);
+    if (!m.ok) {
+        state.SkipWithError("shared data not present");
+        return;
+    }
+    nm::bake::enableFlushToZero();
+    const nm::bake::RayScene scene(m.high);
+    const BareRays rays = normalRays(m.low, size);
+    std::vector<float> tf, tb;
+    std::vector<std::uint32_t> pf, pb;
+    // Hemisphere rays from the chosen hit points, prepared outside the timing.
+    std::vector<RTCRay> hemisphere;
+    if (occlusionRays > 0) {
+        trace16(scene.scene(), rays, 1.0f, {}, tf, pf);
+        trace16(scene.scene(), rays, -1.0f, tf, tb, pb);
+        const std::vector<glm::vec2> points = nm::bake::hammersley(occlusionRays);
+        hemisphere.reserve(rays.origin.size() * points.size());
+        for (std::size_t i = 0; i < rays.origin.size(); ++i) {
+            const float t = tb[i] < tf[i] ? -tb[i] : (tf[i] < INFINITY ? tf[i] : 0.0f);
+            const glm::vec3 o = rays.origin[i] + t * rays.direction[i] + 1e-5f * rays.direction[i];
+            glm::vec3 tx, ty;
+            nm::bake::orthonormalBasis(rays.direction[i], tx, ty);
+            const float s1 = nm::bake::unitFloat(nm::bake::hash32(static_cast<std::uint32_t>(i)));
+            for (const glm::vec2& p : points) {
+                const glm::vec3 l = nm::bake::cosineHemisphere(nm::bake::rotate01(p.x, s1), p.y);
+                const glm::vec3 d = l.x * tx + l.y * ty + l.z * rays.direction[i];
+                RTCRay r{};
+                r.org_x = o.x;
+                r.org_y = o.y;
+                r.org_z = o.z;
+                r.dir_x = d.x;
+                r.dir_y = d.y;
+                r.dir_z = d.z;
+                r.tnear = 1e-5f;
+                r.tfar = INFINITY;
+                r.mask = 0xFFFFFFFFu;
+                hemisphere.push_back(r);
+            }
+        }
+    }
+    std::vector<RTCRay> work;
+    double count = 0;
+    for (auto _ : state) {
+        if (occlusionRays == 0) {
+            trace16(scene.scene(), rays, 1.0f, {}, tf, pf);
+            trace16(scene.scene(), rays, -1.0f, tf, tb, pb);
+            count += 2.0 * static_cast<double>(rays.origin.size());
+        } else {
+            state.PauseTiming();
+            work = hemisphere;
+            state.ResumeTiming();
+            RTCIntersectContext context;
+            rtcInitIntersectContext(&context);
+            context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+            const std::size_t per = static_cast<std::size_t>(occlusionRays), texels = work.size() / per;
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, texels, 64), [&](const tbb::blocked_range<std::size_t>& r) {
+                nm::bake::enableFlushToZero();
+                RTCIntersectContext ctx = context;
+                if (!packets) {
+                    // The same batching as the baker: one texel's rays per stream call.
+                    for (std::size_t t = r.begin(); t != r.end(); ++t)
+                        rtcOccluded1M(scene.scene(), &ctx, work.data() + t * per, static_cast<unsigned>(per), sizeof(RTCRay));
+                    return;
+                }
+                RTCRay16 p;
+                alignas(64) int valid[16];
+                for (std::size_t t = r.begin(); t != r.end(); ++t)
+                    for (std::size_t f = 0; f < per; f += 16) {
+                        for (std::size_t j = 0; j < 16; ++j) {
+                            valid[j] = f + j < per ? -1 : 0;
+                            if (!valid[j]) continue;
+                            const RTCRay& q = work[t * per + f + j];
+                            p.org_x[j] = q.org_x; p.org_y[j] = q.org_y; p.org_z[j] = q.org_z;
+                            p.dir_x[j] = q.dir_x; p.dir_y[j] = q.dir_y; p.dir_z[j] = q.dir_z;
+                            p.tnear[j] = q.tnear; p.tfar[j] = q.tfar; p.mask[j] = q.mask; p.time[j] = 0; p.flags[j] = 0; p.id[j] = 0;
+                        }
+                        rtcOccluded16(valid, scene.scene(), &ctx, &p);
+                    }
+            });
+            count += static_cast<double>(work.size());
+        }
+    }
+    state.counters["rays/s"] = benchmark::Counter(count, benchmark::Counter::kIsRate);
+}
+
+using S = nm::bake::Space;
+
+}  // namespace
+
+// AddedBump 1024^2 as ATI's plain, -1 (5 samples), -5 (37 samples) and -o (261 occlusion rays) runs.
+BENCHMARK_CAPTURE(bakeCase, addedbump_1024_plain, kBumpLow, kBumpHigh, 1024, S::Tangent, 1, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(bakeCase, addedbump_1024_s5, kBumpLow, kBumpHigh, 1024, S::Tangent, 5, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(bakeCase, addedbump_1024_s37, kBumpLow, kBumpHigh, 1024, S::Tangent, 37, 0)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(bakeCase, addedbump_1024_ao261, kBumpLow, kBumpHigh, 1024, S::Tangent, 1, 261)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(bareEmbree, addedbump_1024_normal_rays, kBumpLow, kBumpHigh, 1024, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
+// The bunny: 4.8k-triangle low-poly onto the 69k scan.
+BENCHMARK_CAPTURE(bakeCase, bunny_1024_object, kBunnyLow, kBunnyHigh, 1024, S::Object, 1, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(bakeCase, bunny_1024_tangent, kBunnyLow, kBunnyHigh, 1024, S::Tangent, 1, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(bakeCase, bunny_2048_object, kBunnyLow, kBunnyHigh, 2048, S::Object, 1, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(bakeCase, bunny_2048_tangent, kBunnyLow, kBunnyHigh, 2048, S::Tangent, 1, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(bareEmbree, bunny_1024_normal_rays, kBunnyLow, kBunnyHigh, 1024, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(bakeCase, bunny_256_object_ao261, kBunnyLow, kBunnyHigh, 256, S::Object, 1, 261)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(bareEmbree, bunny_256_ao261_rays, kBunnyLow, kBunnyHigh, 256, 261)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(bareEmbree, bunny_256_ao261_rays_packets16, kBunnyLow, kBunnyHigh, 256, 261, true)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(bakeCase, bunny_1024_object_ao64, kBunnyLow, kBunnyHigh, 1024, S::Object, 1, 64)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(bakeCase, bunny_1024_tangent_ao261, kBunnyLow, kBunnyHigh, 1024, S::Tangent, 1, 261)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(bakeCase, bunny_1024_tangent_ao581, kBunnyLow, kBunnyHigh, 1024, S::Tangent, 1, 581)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+
+BENCHMARK_MAIN();
