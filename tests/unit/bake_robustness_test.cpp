@@ -244,3 +244,34 @@ TEST(BakeCli, WritesEveryMapKind) {
     EXPECT_NE(readText(dir / "log.txt").find("\"misses\": 0"), std::string::npos) << readText(dir / "log.txt");
     for (const char* f : {"n.png", "ao.png", "bent.png", "disp.exr"}) EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
 }
+
+// Far from the origin and at a tiny scale: every texel finds its surface, nothing is NaN, and the
+// normals are still right to float precision of the positions.
+TEST(BakeRobustness, HugeOffsetsAndTinyScales) {
+    nm::test::SineField f;
+    for (const auto& [scale, offset] : {std::pair{1e-4f, glm::vec3(0.0f)}, std::pair{1.0f, glm::vec3(3e4f, -2e4f, 1e4f)}}) {
+        nm::Mesh low = nm::test::flatPlane(0, 0, 1, 1);
+        nm::Mesh high = bumpyHigh();
+        nm::test::transformMesh(low, glm::mat3(scale), offset);
+        nm::test::transformMesh(high, glm::mat3(scale), offset);
+        for (auto& n : high.normals) n = glm::normalize(n);
+        for (auto& n : low.normals) n = glm::normalize(n);
+        nm::bake::Settings s;
+        s.width = s.height = 32;
+        s.space = nm::bake::Space::Object;
+        s.occlusionRays = 16;
+        nm::bake::Stats stats;
+        const nm::bake::Maps maps = nm::bake::bake(low, high, s, &stats);
+        EXPECT_EQ(stats.misses, 0u) << scale;
+        EXPECT_FALSE(anyNaN(maps.normals));
+        EXPECT_FALSE(anyNaN(maps.occlusion));
+        double worst = 0.0;
+        for (int y = 0; y < 32; ++y)
+            for (int x = 0; x < 32; ++x) {
+                const float* p = maps.normals.at(x, y);
+                const glm::vec3 truth = f.normal((x + 0.5f) / 32.0f, 1.0f - (y + 0.5f) / 32.0f);
+                worst = std::max(worst, nm::test::angleDegrees(glm::vec3(p[0], p[1], p[2]), truth));
+            }
+        EXPECT_LT(worst, 2.0) << scale;  // a 64^2 grid of the sine field, linearly interpolated
+    }
+}
