@@ -38,6 +38,7 @@ glm::vec3 safeNormalize(const glm::vec3& v, const glm::vec3& fallback) {
 // One surface sample on the low-poly mesh.
 struct SurfaceSample {
     glm::vec3 position{0.0f}, normal{0.0f};
+    glm::vec3 inwardOrigin{0.0f}, inwardDirection{0.0f};  // cage or extrusion rays
     glm::vec3 tangent{0.0f}, binormal{0.0f};
     bool valid = false;
 };
@@ -46,6 +47,7 @@ struct SurfaceSample {
 struct Hit {
     bool found = false;
     float t = 0.0f;             // signed distance along the low-poly normal from the surface point
+    glm::vec3 position{0.0f};   // the hit point
     std::uint32_t triangle = 0;
     glm::vec3 barycentrics{0.0f};
     glm::vec3 normal{0.0f};     // interpolated high-poly normal (unit)
@@ -160,7 +162,7 @@ public:
         stats.samples += samples_.size();
 
         hits_.assign(samples_.size(), Hit{});
-        if (settings_.rule == HitRule::Closest || settings_.extrusion > 0.0f)
+        if (settings_.rule == HitRule::Closest || inward())
             traceClosest(stats);
         else
             traceByRule(stats);
@@ -180,6 +182,16 @@ private:
         const glm::vec3& n2 = low_.normals[idx[2]];
         out.normal = safeNormalize(b.x * n0 + b.y * n1 + b.z * n2, face);
         out.valid = glm::dot(out.normal, out.normal) > 0.5f && std::isfinite(out.position.x + out.position.y + out.position.z);
+        if (settings_.cage) {
+            const Mesh& cage = *settings_.cage;
+            const std::uint32_t* c = &cage.indices[3 * tri];
+            out.inwardOrigin = b.x * cage.positions[c[0]] + b.y * cage.positions[c[1]] + b.z * cage.positions[c[2]];
+            // From the cage through the surface point; a cage touching the surface casts along -N.
+            out.inwardDirection = safeNormalize(out.position - out.inwardOrigin, -out.normal);
+        } else if (settings_.extrusion > 0.0f) {
+            out.inwardOrigin = out.position + settings_.extrusion * out.normal;
+            out.inwardDirection = -out.normal;
+        }
         if (settings_.space == Space::Tangent) {
             for (int k = 0; k < 3; ++k) {
                 out.tangent += b[k] * glm::vec3(low_.tangents[idx[k]]);
@@ -187,6 +199,16 @@ private:
             }
         }
         return out;
+    }
+
+    bool inward() const { return settings_.extrusion > 0.0f || settings_.cage != nullptr; }
+
+    // A hit `a` on the ray (origin, dir), measured along the low-poly normal from the surface point.
+    Hit makeHit(const RayAnswer& a, const glm::vec3& origin, const glm::vec3& dir, const SurfaceSample& s) const {
+        Hit h = makeHit(a, 0.0f);
+        h.position = origin + a.t * dir;
+        h.t = glm::dot(h.position - s.position, s.normal);
+        return h;
     }
 
     Hit makeHit(const RayAnswer& a, float signedT) const {
@@ -202,6 +224,7 @@ private:
         if (glm::dot(geometric, n) < 0.0f) geometric = -geometric;
         h.found = true;
         h.t = signedT;
+        h.position = b.x * p0 + b.y * p1 + b.z * p2;
         h.triangle = a.triangle;
         h.barycentrics = b;
         h.normal = n;
@@ -217,15 +240,14 @@ private:
 
     void traceClosest(Stats& stats) {
         const std::size_t n = samples_.size();
-        const bool extruded = settings_.extrusion > 0.0f;
+        const bool extruded = inward();
         const bool back = !settings_.frontOnly && !extruded;
         queries_.resize(n * (back ? 2 : 1));
         answers_.resize(queries_.size());
         for (std::size_t i = 0; i < n; ++i) {
             const SurfaceSample& s = samples_[i];
             const float tfar = s.valid ? settings_.maxDistance : -1.0f;
-            queries_[i] = extruded ? RayQuery{s.position + settings_.extrusion * s.normal, -s.normal, tfar}
-                                   : RayQuery{s.position, s.normal, tfar};
+            queries_[i] = extruded ? RayQuery{s.inwardOrigin, s.inwardDirection, tfar} : RayQuery{s.position, s.normal, tfar};
         }
         intersectPackets(high_.scene(), queries_.data(), n, answers_.data());
         if (back) {
@@ -245,16 +267,16 @@ private:
             stats.rays += back ? 2 : 1;
             const RayAnswer& f = answers_[i];
             const SurfaceSample& s = samples_[i];
-            Hit front = f.t < kInf ? makeHit(f, extruded ? settings_.extrusion - f.t : f.t) : Hit{};
+            Hit front = f.t < kInf ? (extruded ? makeHit(f, s.inwardOrigin, s.inwardDirection, s) : makeHit(f, f.t)) : Hit{};
             Hit behind;
             if (back && answers_[n + i].t < kInf) behind = makeHit(answers_[n + i], -answers_[n + i].t);
             // A hit facing away from the low-poly normal is skipped: walk on along that ray.
             if (front.found && !accepted(front, s.normal)) {
-                const glm::vec3 origin = extruded ? s.position + settings_.extrusion * s.normal : s.position;
-                front = firstAccepted(origin, extruded ? -s.normal : s.normal, f.t, extruded, s.normal, stats);
+                front = extruded ? firstAccepted(s.inwardOrigin, s.inwardDirection, f.t, true, s, stats)
+                                 : firstAccepted(s.position, s.normal, f.t, false, s, stats);
             }
             if (behind.found && !accepted(behind, s.normal))
-                behind = firstAccepted(s.position, -s.normal, answers_[n + i].t, false, s.normal, stats, -1.0f);
+                behind = firstAccepted(s.position, -s.normal, answers_[n + i].t, false, s, stats, -1.0f);
             Hit& chosen = hits_[i];
             if (front.found && behind.found) {
                 const float df = std::abs(front.t), db = std::abs(behind.t);
@@ -271,14 +293,15 @@ private:
 
     // The first hit past distance `after` along a ray that passes the cutoff.
     Hit firstAccepted(const glm::vec3& origin, const glm::vec3& dir, float after, bool extruded,
-                      const glm::vec3& lowNormal, Stats& stats, float sign = 1.0f) const {
+                      const SurfaceSample& sample, Stats& stats, float sign = 1.0f) const {
+        const glm::vec3& lowNormal = sample.normal;
         const float step = 1e-6f * high_.extent();
         float tnear = after + std::max(step, after * 1e-6f);
         for (int layer = 0; layer < 64; ++layer) {
             const RayAnswer a = intersectOne(high_.scene(), origin, dir, tnear, settings_.maxDistance);
             ++stats.rays;
             if (!(a.t < kInf)) break;
-            const Hit h = makeHit(a, extruded ? settings_.extrusion - a.t : sign * a.t);
+            const Hit h = extruded ? makeHit(a, origin, dir, sample) : makeHit(a, sign * a.t);
             if (h.found && accepted(h, lowNormal)) return h;
             tnear = a.t + std::max(step, a.t * 1e-6f);
         }
@@ -366,7 +389,7 @@ private:
             const SurfaceSample& sample = samples_[si];
             if (!sample.valid) continue;
             const Hit& hit = hits_[si];
-            const glm::vec3 origin = hit.found ? sample.position + hit.t * sample.normal : sample.position;
+            const glm::vec3 origin = hit.found ? hit.position : sample.position;
             const glm::vec3 normal = hit.found ? hit.normal : sample.normal;
             const glm::vec3 offsetNormal = hit.found ? hit.geometric : sample.normal;
             // Float error of the hit point grows with its coordinates and the distance travelled.
@@ -516,6 +539,9 @@ void checkSettings(const Mesh& low, const Settings& s) {
     if (s.dilate < 0) throw Error("bake: dilation must be >= 0 texels");
     if (s.threads < 0) throw Error("bake: the thread count must be >= 0");
     if (!low.hasUvs()) throw Error("bake: the low-poly mesh has no uvs to bake into");
+    if (s.cage && s.cage->triangleCount() != low.triangleCount())
+        throw Error(fmt::format("bake: the cage has {} triangles, the low-poly mesh {}; they must match one to one",
+                                s.cage->triangleCount(), low.triangleCount()));
     if (s.space == Space::Tangent && !low.hasTangentFrames())
         throw Error("bake: tangent space needs tangent frames on the low-poly mesh");
 }

@@ -37,6 +37,9 @@ struct Settings {
     float maxDistance = std::numeric_limits<float>::infinity();
     // > 0: rays start this far out along the low-poly normal and go inwards (a uniform cage).
     float extrusion = 0.0f;
+    // A cage: triangle t of the cage corresponds to triangle t of the low-poly mesh; rays start on the
+    // cage and go through the low-poly surface point. Overrides `extrusion`.
+    const Mesh* cage = nullptr;
     int samples = 1;          // per texel (ATI sizes 5, 10, ..., 122 give a stratified grid + centre)
     // Explicit sub-texel sample offsets in texel units (centre = (0,0)); when set, `samples` is ignored.
     std::vector<glm::vec2> sampleOffsets;

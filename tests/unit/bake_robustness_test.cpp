@@ -197,6 +197,32 @@ TEST(BakeRobustness, MaxDistanceAndFrontOnlyChooseHits) {
     EXPECT_NEAR(d4, 0.3f, 1e-5f);
 }
 
+TEST(BakeRobustness, CageRaysStartOnTheCageAndGoThroughTheSurface) {
+    const nm::Mesh low = nm::test::flatPlane(0, 0, 1, 1);
+    nm::Mesh high = nm::test::gridMesh(1, 1, -1, -1, 2, 2, [](float, float) { return -0.1f; },
+                                       [](float, float) { return glm::normalize(glm::vec3(1, 0, 1)); });
+    nm::test::appendMesh(high, nm::test::gridMesh(1, 1, -1, -1, 2, 2, [](float, float) { return 0.3f; },
+                                                  [](float, float) { return glm::normalize(glm::vec3(0, 1, 1)); }));
+    nm::bake::Settings s;
+    s.width = s.height = 4;
+    s.space = nm::bake::Space::Object;
+    s.displacement = true;
+    // Without a cage the closer surface (below) wins; from a cage at z = 0.5 the one at 0.3 is met first.
+    nm::Mesh cage = nm::test::flatPlane(0, 0, 1, 1, 0.5f);
+    s.cage = &cage;
+    nm::bake::Maps m = nm::bake::bake(low, high, s);
+    EXPECT_GT(m.normals.at(1, 1)[1], 0.7f);
+    EXPECT_NEAR(*m.displacement.at(1, 1), 0.3f, 1e-5f);
+    // A cage at 0.2 lies below the upper surface: its rays go down through the low plane to -0.1.
+    cage = nm::test::flatPlane(0, 0, 1, 1, 0.2f);
+    m = nm::bake::bake(low, high, s);
+    EXPECT_GT(m.normals.at(1, 1)[0], 0.7f);
+    EXPECT_NEAR(*m.displacement.at(1, 1), -0.1f, 1e-5f);
+    nm::Mesh wrong = nm::test::flatPlane(0, 0, 1, 1, 0.5f, 2);
+    s.cage = &wrong;
+    EXPECT_THROW(nm::bake::bake(low, high, s), nm::Error);
+}
+
 TEST(BakeCli, BadInputsFailCleanlyWithoutOutput) {
     const auto dir = nm::test::scratchDir();
     const auto out = dir / "out.png";

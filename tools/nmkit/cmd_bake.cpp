@@ -43,7 +43,7 @@ void printProgress(double fraction) {
 }
 
 int run(int argc, char** argv) {
-    std::string lowPath, highPath, outPath, occlusionOut, bentOut, displacementOut;
+    std::string lowPath, highPath, outPath, occlusionOut, bentOut, displacementOut, cagePath;
     int size = 0, width = 0, height = 0;
     bool json = false, sixteen = false, frontOnly = false;
     std::string space = "tangent", tie = "normal";
@@ -73,6 +73,8 @@ int run(int argc, char** argv) {
                 [&](const std::string& v) { displacementOut = v; })
         .option("--extrusion", "D", "start rays D out along the normal and cast inwards (a cage)",
                 [&](const std::string& v) { s.extrusion = nm::parseFloat("--extrusion", v); })
+        .option("--cage", "FILE", "cage mesh, triangle for triangle like LOW: rays start on it and go inwards",
+                [&](const std::string& v) { cagePath = v; })
         .option("--max-distance", "D", "ignore hits further than D",
                 [&](const std::string& v) { s.maxDistance = nm::parseFloat("--max-distance", v); })
         .option("--hit", "RULE", "closest (default), furthest, front-furthest, normal",
@@ -120,6 +122,15 @@ int run(int argc, char** argv) {
     if (s.space == nm::bake::Space::Tangent && !low.hasTangentFrames()) {
         if (!low.hasNormals()) nm::computeSmoothNormals(low);
         nm::computeTangentFrames(low);
+    }
+    nm::Mesh cage;
+    if (!cagePath.empty()) {
+        cage = nm::readMesh(cagePath);
+        nm::validate(cage, cagePath);
+        if (cage.triangleCount() != low.triangleCount())
+            nm::fail(cagePath, fmt::format("the cage has {} triangles and the low-poly mesh {}; they must match one to one",
+                                           cage.triangleCount(), low.triangleCount()));
+        s.cage = &cage;
     }
     if (isatty(fileno(stderr)) && !json) s.progress = printProgress;
 
