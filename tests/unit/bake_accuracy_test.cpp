@@ -58,15 +58,15 @@ ErrorStats measure(const Scene& s, const nm::Image& image, nm::bake::Space space
     return e;
 }
 
-ErrorStats bakeAndMeasure(nm::bake::Space space, nm::PixelFormat format, const char* file) {
+ErrorStats bakeAndMeasure(nm::bake::Space space, nm::PixelFormat format, const char* file, int size = 256) {
     const Scene s = sineScene();
     nm::bake::Settings settings;
-    settings.width = settings.height = 256;
+    settings.width = settings.height = size;
     settings.space = space;
     nm::bake::Stats stats;
     const nm::bake::Maps maps = nm::bake::bake(s.low, s.high, settings, &stats);
     EXPECT_EQ(stats.misses, 0u);
-    EXPECT_EQ(stats.coveredTexels, 256u * 256u);
+    EXPECT_EQ(stats.coveredTexels, static_cast<std::uint64_t>(size) * size);
     const auto path = nm::test::scratchDir() / file;
     nm::writeImage(path, nm::bake::encodeVectors(maps.normals, maps.coverage, glm::vec3(0.5f)), format);
     const ErrorStats e = measure(s, nm::readImage(path), space);
@@ -100,6 +100,15 @@ TEST(BakeAccuracy, TangentSpaceFloatWithin005Degrees) {
     const ErrorStats e = bakeAndMeasure(nm::bake::Space::Tangent, nm::PixelFormat::Float32, "tangent.exr");
     EXPECT_LE(e.mean, 0.05) << "p99 " << e.p99;
     EXPECT_LE(e.p99, 0.05) << "mean " << e.mean;
+}
+
+TEST(BakeAccuracy, At512ObjectSpace8BitAndTangentSpace16Bit) {
+    const ErrorStats o = bakeAndMeasure(nm::bake::Space::Object, nm::PixelFormat::UInt8, "object8_512.png", 512);
+    EXPECT_LE(o.mean, 0.25);
+    EXPECT_LE(o.p99, 0.5);
+    const ErrorStats t = bakeAndMeasure(nm::bake::Space::Tangent, nm::PixelFormat::UInt16, "tangent16_512.png", 512);
+    EXPECT_LE(t.mean, 0.05);
+    EXPECT_LE(t.p99, 0.05);
 }
 
 // A mirrored uv layout (u runs against +X) flips the tangent; the tangent-space map must still decode
