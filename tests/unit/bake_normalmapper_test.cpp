@@ -80,6 +80,22 @@ TEST(NormalMapper, OcclusionGoesIntoAlphaAndWorldSpaceIsFlatUp) {
         }
 }
 
+TEST(NormalMapper, MipChainsGoDownToOnePixel) {
+    NMKIT_REQUIRE_SHARED("ati/AddedBumpL.nmf");
+    const auto dir = nm::test::scratchDir();
+    const std::string meshes = ati("AddedBumpL.nmf") + " " + ati("AddedBumpH.nmf");
+    for (const char* flags : {"-Mq", "-mq"}) {
+        ASSERT_EQ(runNormalMapper(std::string(flags) + " " + meshes + " 16 8 " + (dir / "n.tga").string(), dir / "log.txt"), 0)
+            << readText(dir / "log.txt");
+        const nm::Image last = nm::readImage(dir / "n_mip4.tga");
+        EXPECT_EQ(last.width, 1);
+        EXPECT_EQ(last.height, 1);
+        EXPECT_EQ(nm::readImage(dir / "n_mip1.tga").width, 8);
+        // -M averages the whole map (nearly straight up); -m samples one point of the bumps.
+        EXPECT_GT(last.at(0, 0)[2], std::string(flags) == "-Mq" ? 0.95f : 0.75f) << flags;
+    }
+}
+
 TEST(NormalMapper, BadCommandLinesFailWithoutOutput) {
     NMKIT_REQUIRE_SHARED("ati/AddedBumpL.nmf");
     const auto dir = nm::test::scratchDir();
@@ -88,7 +104,7 @@ TEST(NormalMapper, BadCommandLinesFailWithoutOutput) {
     for (const std::string& args : {meshes + " 64 " + out.string(), "-v " + meshes + " 64 64 " + out.string(),
                                     "-j " + meshes + " 64 64 " + out.string(), meshes + " 64 sixty " + out.string(),
                                     ati("missing.nmf") + " " + ati("AddedBumpH.nmf") + " 64 64 " + out.string(),
-                                    "-m " + meshes + " 64 64 " + out.string()}) {
+                                    "-vq " + meshes + " 64 64 -3 " + out.string()}) {
         EXPECT_EQ(runNormalMapper(args, dir / "log.txt"), 1) << args;
         EXPECT_NE(readText(dir / "log.txt").find("error:"), std::string::npos) << readText(dir / "log.txt");
         EXPECT_FALSE(std::filesystem::exists(out)) << args;

@@ -47,7 +47,7 @@ const char* kHelp =
     "  y        displacement map: disp-NAME.png, 16-bit, 0.5 + d / (2 max|d|)\n"
     "  h H i    16-bit output: a 16-bit PNG (NAME.png) instead of ATI's .arg\n"
     "  t T p P  accepted for compatibility; the ray tests are watertight and coverage is conservative\n"
-    "  m M      mip chains: not supported\n";
+    "  m M      mip chain NAME_mip1, NAME_mip2, ... down to 1x1: re-baked per level / 2x2 box filter\n";
 
 struct Options {
     std::string flags, low, high, heightMap, output;
@@ -100,7 +100,6 @@ Options parseArguments(int argc, char** argv) {
     for (char c : o.flags)
         if (!std::strchr("0123456789aAbBcCdDeEfFgGhHiklLmMnNoOpPqQrRtTvwWXyz", c))
             throw nm::Error(fmt::format("unknown flag '{}'\n{}", c, kUsage));
-    if (has(o.flags, 'm') || has(o.flags, 'M')) throw nm::Error("mip chains (m, M) are not supported");
     return o;
 }
 
@@ -203,6 +202,38 @@ void boxFilter(nm::Image& vectors) {
         }
 }
 
+// One mip level down: 2x2 box filter, vectors renormalised, coverage where any source texel had it.
+nm::bake::Maps halve(const nm::bake::Maps& in) {
+    nm::bake::Maps out;
+    out.width = std::max(1, in.width / 2);
+    out.height = std::max(1, in.height / 2);
+    out.coverage.assign(static_cast<std::size_t>(out.width) * out.height, 0);
+    auto halveImage = [&](const nm::Image& image, bool vectors) {
+        if (image.empty()) return nm::Image{};
+        nm::Image result(out.width, out.height, image.channels);
+        for (int y = 0; y < out.height; ++y)
+            for (int x = 0; x < out.width; ++x) {
+                float sum[3] = {0, 0, 0};
+                int n = 0;
+                for (int dy = 0; dy < 2; ++dy)
+                    for (int dx = 0; dx < 2; ++dx) {
+                        const int sx = std::min(in.width - 1, 2 * x + dx), sy = std::min(in.height - 1, 2 * y + dy);
+                        for (int c = 0; c < image.channels; ++c) sum[c] += image.at(sx, sy)[c];
+                        ++n;
+                        out.coverage[static_cast<std::size_t>(y) * out.width + x] |= in.coverage[static_cast<std::size_t>(sy) * in.width + sx];
+                    }
+                const float len = vectors ? std::sqrt(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]) : 0.0f;
+                for (int c = 0; c < image.channels; ++c)
+                    result.at(x, y)[c] = vectors ? (len > 1e-12f ? sum[c] / len : 0.0f) : sum[c] / static_cast<float>(n);
+            }
+        return result;
+    };
+    out.normals = halveImage(in.normals, true);
+    out.bentNormals = halveImage(in.bentNormals, true);
+    out.occlusion = halveImage(in.occlusion, false);
+    return out;
+}
+
 void printProgress(double fraction) {
     std::fprintf(stderr, "\r%6.2f%%", fraction * 100.0);
     if (fraction >= 1.0) std::fputc('\n', stderr);
@@ -278,14 +309,9 @@ int run(int argc, char** argv) {
     const bool bent = has(f, 'n') || has(f, 'N');
     if (occlusion) s.occlusionRays = rays;
     if (bent) s.bentRays = rays;
-    s.displacement = has(f, 'y');
 
-    // ATI puts texel x at u * (Width - 1): move the low-res uvs so the core's centres land there.
-    for (glm::vec2& uv : low.uvs) {
-        uv.x = (uv.x * static_cast<float>(o.width - 1) + 0.5f) / static_cast<float>(o.width);
-        uv.y = (uv.y * static_cast<float>(o.height - 1) + 0.5f) / static_cast<float>(o.height);
-    }
     if (s.space == nm::bake::Space::Tangent) computeAtiFrames(low);
+    const std::vector<glm::vec2> atiUvs = low.uvs;
 
     BumpMap bump;
     if (!o.heightMap.empty()) {
@@ -304,27 +330,52 @@ int run(int argc, char** argv) {
     }
     if (!quiet && isatty(fileno(stderr))) s.progress = printProgress;
 
-    nm::bake::Stats stats;
-    nm::bake::Maps maps = nm::bake::bake(low, high, s, &stats);
-    if (has(f, 'B')) boxFilter(bent ? maps.bentNormals : maps.normals);
-
     const bool sixteen = has(f, 'h') || has(f, 'H') || has(f, 'i');
+    const bool recastMips = has(f, 'm'), boxMips = has(f, 'M');
     std::filesystem::path out = o.output;
     if (sixteen) out.replace_extension(".png");
-    const nm::Image& vectors = bent ? maps.bentNormals : maps.normals;
-    nm::writeImage(out, nm::bake::encodeVectors(vectors, maps.coverage, glm::vec3(0.5f), occlusion ? maps.occlusion : nm::Image{}),
-                   sixteen ? nm::PixelFormat::UInt16 : nm::defaultFormatFor(out));
-    float range = 0.0f;
-    if (s.displacement) {
-        std::filesystem::path disp = out;
-        disp.replace_filename("disp-" + out.stem().string() + ".png");
-        nm::writeImage(disp, nm::bake::encodeDisplacement(maps.displacement, &range), nm::PixelFormat::UInt16);
-        if (!silent) std::printf("Wrote %s (maximum displacement %g)\n", disp.string().c_str(), static_cast<double>(range));
+    nm::bake::Stats stats;
+    nm::bake::Maps maps;
+    int width = o.width, height = o.height;
+    for (int level = 0;; ++level) {
+        if (level == 0 || recastMips) {
+            // ATI puts texel x at u * (Width - 1): move the low-res uvs so the core's centres land there.
+            // (A one-texel side keeps its uvs: ATI's rule would collapse them all onto one point.)
+            const glm::vec2 size(width, height);
+            const glm::vec2 span(width > 1 ? width - 1 : 1, height > 1 ? height - 1 : 1);
+            const glm::vec2 shift(width > 1 ? 0.5f : 0.0f, height > 1 ? 0.5f : 0.0f);
+            for (std::size_t i = 0; i < low.uvs.size(); ++i)
+                low.uvs[i] = (atiUvs[i] * span + shift) / glm::vec2(width > 1 ? size.x : 1.0f, height > 1 ? size.y : 1.0f);
+            s.width = width;
+            s.height = height;
+            s.displacement = has(f, 'y') && level == 0;
+            maps = nm::bake::bake(low, high, s, &stats);
+            if (has(f, 'B')) boxFilter(bent ? maps.bentNormals : maps.normals);
+        } else {
+            maps = halve(maps);
+        }
+        std::filesystem::path file = out;
+        if (level > 0) file.replace_filename(fmt::format("{}_mip{}{}", out.stem().string(), level, out.extension().string()));
+        const nm::Image& vectors = bent ? maps.bentNormals : maps.normals;
+        nm::writeImage(file, nm::bake::encodeVectors(vectors, maps.coverage, glm::vec3(0.5f), occlusion ? maps.occlusion : nm::Image{}),
+                       sixteen ? nm::PixelFormat::UInt16 : nm::defaultFormatFor(file));
+        if (level == 0 && s.displacement) {
+            float range = 0.0f;
+            std::filesystem::path disp = out;
+            disp.replace_filename("disp-" + out.stem().string() + ".png");
+            nm::writeImage(disp, nm::bake::encodeDisplacement(maps.displacement, &range), nm::PixelFormat::UInt16);
+            if (!silent) std::printf("Wrote %s (maximum displacement %g)\n", disp.string().c_str(), static_cast<double>(range));
+        }
+        if (!silent && level > 0 && !recastMips)
+            std::printf("Wrote %s: %dx%d (box filtered)\n", file.string().c_str(), width, height);
+        else if (!silent)
+            std::printf("Wrote %s: %dx%d, %llu texels, %llu samples, %llu hits, %llu misses, %.2f s\n", file.string().c_str(),
+                        width, height, (unsigned long long)stats.coveredTexels, (unsigned long long)stats.samples,
+                        (unsigned long long)stats.hits, (unsigned long long)stats.misses, stats.seconds);
+        if (!(recastMips || boxMips) || (width == 1 && height == 1)) break;
+        width = std::max(1, width / 2);
+        height = std::max(1, height / 2);
     }
-    if (!silent)
-        std::printf("Wrote %s: %dx%d, %llu texels, %llu samples, %llu hits, %llu misses, %.2f s\n", out.string().c_str(),
-                    o.width, o.height, (unsigned long long)stats.coveredTexels, (unsigned long long)stats.samples,
-                    (unsigned long long)stats.hits, (unsigned long long)stats.misses, stats.seconds);
     return 0;
 }
 
