@@ -54,6 +54,25 @@ struct Hit {
     glm::vec3 geometric{0.0f};  // high-poly face normal, on the side of `normal`
 };
 
+// What a hit needs of a high-poly triangle, in one cache line instead of seven scattered reads.
+struct HighTriangle {
+    glm::vec3 normal[3];
+    glm::vec3 geometric;  // unit face normal, zero for a degenerate triangle
+};
+
+std::vector<HighTriangle> highTriangles(const Mesh& mesh) {
+    std::vector<HighTriangle> table(mesh.triangleCount());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, table.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t t = r.begin(); t != r.end(); ++t) {
+            const std::uint32_t* i = &mesh.indices[3 * t];
+            const glm::vec3 &p0 = mesh.positions[i[0]], &p1 = mesh.positions[i[1]], &p2 = mesh.positions[i[2]];
+            table[t] = {{mesh.normals[i[0]], mesh.normals[i[1]], mesh.normals[i[2]]},
+                        safeNormalize(glm::cross(p1 - p0, p2 - p0), glm::vec3(0.0f))};
+        }
+    });
+    return table;
+}
+
 struct RayQuery {
     glm::vec3 origin, direction;
     float tfar;
@@ -127,8 +146,9 @@ RayAnswer intersectOne(RTCScene scene, const glm::vec3& origin, const glm::vec3&
 
 class TileBaker {
 public:
-    TileBaker(const Mesh& low, const RayScene& high, const Settings& settings, const UvRaster& raster, Maps& maps)
-        : low_(low), high_(high), settings_(settings), raster_(raster), maps_(maps),
+    TileBaker(const Mesh& low, const RayScene& high, const std::vector<HighTriangle>& triangles, const Settings& settings,
+              const UvRaster& raster, Maps& maps)
+        : low_(low), high_(high), triangles_(triangles), settings_(settings), raster_(raster), maps_(maps),
           pattern_(settings.sampleOffsets.empty() ? texelSamplePattern(settings.samples) : settings.sampleOffsets) {
         if (settings.occlusionRays > 0) occlusionPoints_ = hammersley(settings.occlusionRays);
         if (settings.bentRays > 0 && settings.bentRays != settings.occlusionRays) bentPoints_ = hammersley(settings.bentRays);
@@ -205,26 +225,27 @@ private:
 
     // A hit `a` on the ray (origin, dir), measured along the low-poly normal from the surface point.
     Hit makeHit(const RayAnswer& a, const glm::vec3& origin, const glm::vec3& dir, const SurfaceSample& s) const {
-        Hit h = makeHit(a, 0.0f);
-        h.position = origin + a.t * dir;
+        Hit h = makeHit(a, 0.0f, origin + a.t * dir);
         h.t = glm::dot(h.position - s.position, s.normal);
         return h;
     }
 
-    Hit makeHit(const RayAnswer& a, float signedT) const {
+    // A hit along the low-poly normal line at signed distance `signedT`.
+    Hit makeHit(const RayAnswer& a, float signedT, const SurfaceSample& s) const {
+        return makeHit(a, signedT, s.position + signedT * s.normal);
+    }
+
+    Hit makeHit(const RayAnswer& a, float signedT, const glm::vec3& position) const {
         Hit h;
-        const Mesh& mesh = high_.mesh();
-        const std::uint32_t* idx = &mesh.indices[3 * a.triangle];
+        const HighTriangle& tri = triangles_[a.triangle];
         const glm::vec3 b(1.0f - a.u - a.v, a.u, a.v);
-        const glm::vec3 &p0 = mesh.positions[idx[0]], &p1 = mesh.positions[idx[1]], &p2 = mesh.positions[idx[2]];
-        glm::vec3 geometric = safeNormalize(glm::cross(p1 - p0, p2 - p0), glm::vec3(0.0f));
-        const glm::vec3 n = safeNormalize(b.x * mesh.normals[idx[0]] + b.y * mesh.normals[idx[1]] + b.z * mesh.normals[idx[2]],
-                                          geometric);
+        glm::vec3 geometric = tri.geometric;
+        const glm::vec3 n = safeNormalize(b.x * tri.normal[0] + b.y * tri.normal[1] + b.z * tri.normal[2], geometric);
         if (glm::dot(n, n) < 0.5f) return h;  // a degenerate triangle with zero normals: no usable hit
         if (glm::dot(geometric, n) < 0.0f) geometric = -geometric;
         h.found = true;
         h.t = signedT;
-        h.position = b.x * p0 + b.y * p1 + b.z * p2;
+        h.position = position;
         h.triangle = a.triangle;
         h.barycentrics = b;
         h.normal = n;
@@ -255,7 +276,7 @@ private:
             for (std::size_t i = 0; i < n; ++i) {
                 const SurfaceSample& s = samples_[i];
                 const bool cutoff = settings_.minNormalCosine > -1.0f;
-                const float front = answers_[i].t < kInf && (!cutoff || accepted(makeHit(answers_[i], answers_[i].t), s.normal))
+                const float front = answers_[i].t < kInf && (!cutoff || accepted(makeHit(answers_[i], answers_[i].t, s), s.normal))
                                         ? answers_[i].t
                                         : settings_.maxDistance;
                 queries_[n + i] = {s.position, -s.normal, s.valid ? std::min(front, settings_.maxDistance) : -1.0f};
@@ -267,9 +288,9 @@ private:
             stats.rays += back ? 2 : 1;
             const RayAnswer& f = answers_[i];
             const SurfaceSample& s = samples_[i];
-            Hit front = f.t < kInf ? (extruded ? makeHit(f, s.inwardOrigin, s.inwardDirection, s) : makeHit(f, f.t)) : Hit{};
+            Hit front = f.t < kInf ? (extruded ? makeHit(f, s.inwardOrigin, s.inwardDirection, s) : makeHit(f, f.t, s)) : Hit{};
             Hit behind;
-            if (back && answers_[n + i].t < kInf) behind = makeHit(answers_[n + i], -answers_[n + i].t);
+            if (back && answers_[n + i].t < kInf) behind = makeHit(answers_[n + i], -answers_[n + i].t, s);
             // A hit facing away from the low-poly normal is skipped: walk on along that ray.
             if (front.found && !accepted(front, s.normal)) {
                 front = extruded ? firstAccepted(s.inwardOrigin, s.inwardDirection, f.t, true, s, stats)
@@ -301,7 +322,7 @@ private:
             const RayAnswer a = intersectOne(high_.scene(), origin, dir, tnear, settings_.maxDistance);
             ++stats.rays;
             if (!(a.t < kInf)) break;
-            const Hit h = extruded ? makeHit(a, origin, dir, sample) : makeHit(a, sign * a.t);
+            const Hit h = extruded ? makeHit(a, origin, dir, sample) : makeHit(a, sign * a.t, sample);
             if (h.found && accepted(h, lowNormal)) return h;
             tnear = a.t + std::max(step, a.t * 1e-6f);
         }
@@ -323,7 +344,7 @@ private:
                     const RayAnswer a = intersectOne(high_.scene(), s.position, dir, tnear, settings_.maxDistance);
                     ++stats.rays;
                     if (!(a.t < kInf)) break;
-                    Hit h = makeHit(a, side == 0 ? a.t : -a.t);
+                    Hit h = makeHit(a, side == 0 ? a.t : -a.t, s);
                     if (h.found && accepted(h, s.normal)) candidates.push_back(h);
                     tnear = a.t + std::max(step, a.t * 1e-6f);
                 }
@@ -500,6 +521,7 @@ private:
 
     const Mesh& low_;
     const RayScene& high_;
+    const std::vector<HighTriangle>& triangles_;
     const Settings& settings_;
     const UvRaster& raster_;
     Maps& maps_;
@@ -580,10 +602,12 @@ Maps bake(const Mesh& lowIn, const Mesh& highIn, const Settings& settings, Stats
     // The BVH builds on one thread (deterministic layout) while the other cores rasterise the uvs.
     std::unique_ptr<RayScene> scenePtr;
     UvRaster raster;
+    std::vector<HighTriangle> triangles;
     arena.execute([&] {
         tbb::task_group group;
         group.run([&] { scenePtr = std::make_unique<RayScene>(*high); });
         raster = rasterizeUvs(*low, settings.width, settings.height, settings.conservative);
+        triangles = highTriangles(*high);
         group.wait();
     });
     const RayScene& scene = *scenePtr;
@@ -595,7 +619,7 @@ Maps bake(const Mesh& lowIn, const Mesh& highIn, const Settings& settings, Stats
     std::atomic<int> tilesDone{0};
     arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<int>(0, tileCount, 1), [&](const tbb::blocked_range<int>& range) {
-            TileBaker baker(*low, scene, settings, raster, maps);
+            TileBaker baker(*low, scene, triangles, settings, raster, maps);
             Stats local;
             for (int tile = range.begin(); tile != range.end(); ++tile) {
                 const int tx = tile % tilesX, ty = tile / tilesX;
