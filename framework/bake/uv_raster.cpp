@@ -99,15 +99,24 @@ UvRaster rasterizeUvs(const Mesh& mesh, int width, int height, bool conservative
                 offset[k] = -glm::dot(normal[k], a);
                 reach[k] = 0.5 * (std::abs(normal[k].x) + std::abs(normal[k].y));
             }
+            // Edge function k is twice the area opposite vertex k + 2: inside, it gives the barycentrics.
+            const double twiceArea = std::abs(cross2(tri.p[1] - tri.p[0], tri.p[2] - tri.p[0]));
             for (int y = y0; y <= y1; ++y) {
                 for (int x = box.x; x <= box.z; ++x) {
                     const glm::dvec2 c(x, y);
+                    double edge[3];
                     bool separated = false;
-                    for (int k = 0; k < 3 && !separated; ++k)
-                        separated = glm::dot(normal[k], c) + offset[k] + reach[k] < 0.0;
+                    for (int k = 0; k < 3 && !separated; ++k) {
+                        edge[k] = glm::dot(normal[k], c) + offset[k];
+                        separated = edge[k] + reach[k] < 0.0;
+                    }
                     if (separated) continue;
                     double distance = 0.0;
-                    const glm::dvec3 bary = nearestBarycentrics(tri, c, &distance);
+                    glm::dvec3 bary;
+                    if (edge[0] >= 0.0 && edge[1] >= 0.0 && edge[2] >= 0.0)
+                        bary = glm::dvec3(edge[1], edge[2], edge[0]) / twiceArea;
+                    else
+                        bary = nearestBarycentrics(tri, c, &distance);
                     if (!conservative && distance > 0.0) continue;
                     TexelOwner& owner = raster.owners[static_cast<std::size_t>(y) * width + x];
                     const float d = static_cast<float>(distance);
