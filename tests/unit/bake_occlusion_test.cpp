@@ -89,9 +89,19 @@ TEST(BakeOcclusion, PlaneBesideWallMatchesClosedForm) {
 
 TEST(BakeOcclusion, ErrorFallsAsRaysRise) {
     const double e16 = wallError(16), e64 = wallError(64), e256 = wallError(256);
-    std::printf("  wall RMS error: 16 rays %.4f, 64 rays %.4f, 256 rays %.4f\n", e16, e64, e256);
+    // Independent random rays would have an RMS error of sqrt(p (1 - p) / N) over the same texels.
+    double variance = 0.0;
+    for (int x = 0; x < 16; ++x) {
+        const double p = wallClosedForm(1.0 - 0.9 * (x + 0.5) / 16.0, 0.5);
+        variance += p * (1.0 - p) / 16.0;
+    }
+    const double random64 = std::sqrt(variance / 64.0);
+    std::printf("  wall RMS error: 16 rays %.4f, 64 rays %.4f, 256 rays %.4f (independent random rays at 64: %.4f)\n",
+                e16, e64, e256, random64);
     EXPECT_LT(e64, e16);
     EXPECT_LT(e256, e64);
+    // Random rays would need more than 5x the rays for our error at 64 (their error falls as 1/sqrt(N)).
+    EXPECT_LT(e64, random64 / std::sqrt(5.0));
 }
 
 TEST(BakeOcclusion, BentNormalLeansAwayFromWall) {
