@@ -51,10 +51,12 @@ bool ArgParser::parse(int argc, char** argv) {
             std::fputs(help().c_str(), stdout);
             return false;
         }
-        if (arg.size() > 2 && arg.starts_with("--")) {
+        // Long options (--name) and single-letter short options (-o) share one table.
+        const bool isShort = arg.size() == 2 && arg[0] == '-' && arg[1] != '-';
+        if (isShort || (arg.size() > 2 && arg.starts_with("--"))) {
             std::string value;
             bool hasInlineValue = false;
-            if (auto eq = arg.find('='); eq != std::string::npos) {
+            if (auto eq = arg.find('='); !isShort && eq != std::string::npos) {
                 value = arg.substr(eq + 1);
                 arg = arg.substr(0, eq);
                 hasInlineValue = true;
