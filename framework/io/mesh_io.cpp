@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "core/path_util.h"
+#include "io/gltf.h"
 #include "io/nmf.h"
 #include "io/ply.h"
 
@@ -13,14 +14,16 @@ Mesh readMesh(const std::filesystem::path& path) {
     const std::string ext = lowerExtension(path);
     if (ext == ".nmf") return readNmf(path);
     if (ext == ".ply") return readPly(path);
-    fail(path, "unknown mesh format '" + ext + "' (expected .nmf or .ply)");
+    if (ext == ".gltf" || ext == ".glb") return readGltf(path);
+    fail(path, "unknown mesh format '" + ext + "' (expected .nmf, .ply, .gltf or .glb)");
 }
 
 void writeMesh(const std::filesystem::path& path, const Mesh& mesh) {
     const std::string ext = lowerExtension(path);
     if (ext == ".nmf") return writeNmf(path, mesh);
     if (ext == ".ply") return writePly(path, mesh);
-    fail(path, "unknown mesh format '" + ext + "' (expected .nmf or .ply)");
+    if (ext == ".gltf" || ext == ".glb") return writeGltf(path, mesh);
+    fail(path, "unknown mesh format '" + ext + "' (expected .nmf, .ply, .gltf or .glb)");
 }
 
 }  // namespace nm

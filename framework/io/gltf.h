@@ -1,0 +1,31 @@
+#pragma once
+// glTF 2.0 (.gltf + .bin, or .glb) through tinygltf.
+// uv convention: glTF puts uv (0,0) at the top-left of an image; nmkit puts v = 0 on the bottom row.
+// Both directions convert v -> 1 - v, so a mesh's uvs mean the same texels in either place.
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "core/mesh.h"
+
+namespace nm {
+
+// The material's maps, as URIs relative to the glTF file (e.g. "bunny_normal.png").
+struct GltfMaterialMaps {
+    std::optional<std::string> normalTexture;     // tangent-space normal map (+Y green)
+    std::optional<std::string> occlusionTexture;  // ambient occlusion in the red channel
+};
+
+// Every triangle primitive of every mesh reachable from the default scene, with node transforms
+// applied (normals by the inverse transpose, tangent handedness and winding flipped by mirroring
+// transforms), merged into one mesh. An attribute is kept only when every primitive has it.
+// `maps`, when given, receives the first material's normal and occlusion texture URIs.
+// Throws nm::Error naming the file and what was wrong.
+Mesh readGltf(const std::filesystem::path& path, GltfMaterialMaps* maps = nullptr);
+
+// Writes positions, normals, TANGENT (xyz + handedness w), TEXCOORD_0 and uint32 indices, and a
+// material referencing `maps` when any is set. ".glb" writes one binary file; ".gltf" writes the
+// JSON and a "<stem>.bin" beside it. Outputs appear only when everything was written.
+void writeGltf(const std::filesystem::path& path, const Mesh& mesh, const GltfMaterialMaps& maps = {});
+
+}  // namespace nm
