@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "io/gltf.h"
+#include "io/image.h"
 #include "io/mesh_io.h"
 #include "support/test_data.h"
 
@@ -131,10 +132,15 @@ TEST(Gltf, GltfAndBinRoundTripWithMaterialMaps) {
     nm::GltfMaterialMaps maps;
     maps.normalTexture = "quad_normal.png";
     maps.occlusionTexture = "quad_occlusion.png";
+    // Real map files make the scratch folder a complete asset for scripts/validate-gltf.sh.
+    nm::Image flat(4, 4, 3, 0.5f), occlusion(4, 4, 3, 1.0f);
+    for (int i = 0; i < 16; ++i) flat.pixels[3 * i + 2] = 1.0f;
+    nm::writeImage(dir / *maps.normalTexture, flat);
+    nm::writeImage(dir / *maps.occlusionTexture, occlusion);
     nm::writeGltf(dir / "quad.gltf", quad, maps);
     EXPECT_TRUE(std::filesystem::exists(dir / "quad.bin"));
     const auto entries = std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator());
-    EXPECT_EQ(entries, 2) << "only quad.gltf and quad.bin, no staging left behind";
+    EXPECT_EQ(entries, 4) << "the maps, quad.gltf and quad.bin; no staging folder left behind";
 
     nm::GltfMaterialMaps back;
     expectSameMesh(nm::readGltf(dir / "quad.gltf", &back), quad);
