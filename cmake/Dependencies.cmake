@@ -8,6 +8,7 @@ find_package(TinyGLTF REQUIRED)
 find_package(embree 3.13 REQUIRED)
 find_package(meshoptimizer REQUIRED)
 find_package(TBB REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(fmt REQUIRED)
 

@@ -7,5 +7,5 @@ target_compile_definitions(nmkit_framework PUBLIC
   NMKIT_EFFECTS_DIR="${NMKIT_EFFECTS_DIR}")
 # glfw and OSMesa only, never libGL: GL entry points come through one loader table (STACK.md pitfall 3).
 target_link_libraries(nmkit_framework PUBLIC
-  glm::glm OpenImageIO::OpenImageIO embree meshoptimizer::meshoptimizer TinyGLTF::TinyGLTF TBB::tbb Threads::Threads fmt::fmt
+  glm::glm OpenImageIO::OpenImageIO embree meshoptimizer::meshoptimizer TinyGLTF::TinyGLTF TBB::tbb Eigen3::Eigen Threads::Threads fmt::fmt
   glfw PkgConfig::OSMESA)
