@@ -6,27 +6,9 @@
 #include <meshoptimizer.h>
 
 #include "core/error.h"
+#include "geometry/normals.h"
 
 namespace nm {
-
-namespace {
-
-// Area-weighted vertex normals (the cross product's length is twice the area).
-// TODO(merge): replace with nm::computeSmoothNormals from geometry/normals.h once main has it.
-void smoothNormals(Mesh& mesh) {
-    mesh.normals.assign(mesh.vertexCount(), glm::vec3(0.0f));
-    for (std::size_t t = 0; t < mesh.triangleCount(); ++t) {
-        const std::uint32_t* i = &mesh.indices[3 * t];
-        glm::vec3 n = glm::cross(mesh.positions[i[1]] - mesh.positions[i[0]], mesh.positions[i[2]] - mesh.positions[i[0]]);
-        for (int k = 0; k < 3; ++k) mesh.normals[i[k]] += n;
-    }
-    for (glm::vec3& n : mesh.normals) {
-        float len = glm::length(n);
-        n = len > 0.0f ? n / len : glm::vec3(0, 0, 1);
-    }
-}
-
-}  // namespace
 
 SimplifyResult simplify(const Mesh& mesh, const SimplifyOptions& options) {
     validate(mesh, "simplify input");
@@ -69,7 +51,7 @@ SimplifyResult simplify(const Mesh& mesh, const SimplifyOptions& options) {
                               compact.data());
     result.mesh.indices.resize(simplified.size());
     meshopt_remapIndexBuffer(result.mesh.indices.data(), simplified.data(), simplified.size(), compact.data());
-    smoothNormals(result.mesh);
+    computeSmoothNormals(result.mesh);
 
     result.relativeError = error;
     result.absoluteError = error * meshopt_simplifyScale(&positions[0].x, unique, sizeof(glm::vec3));
