@@ -291,6 +291,30 @@ bool segmentsCross(const glm::dvec2& a, const glm::dvec2& b, const glm::dvec2& c
     return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
 }
 
+// True when the triangles around some vertex overlap in angle (a fan wound past itself, or two
+// fans meeting at a pinch vertex that cover the same directions).
+bool vertexFansOverlap(const Chart& chart) {
+    std::vector<std::vector<std::pair<double, double>>> wedges(chart.uv.size());  // (start angle, width)
+    for (const auto& c : chart.corners)
+        for (int k = 0; k < 3; ++k) {
+            const glm::dvec2 v = chart.uv[c[k]];
+            const glm::dvec2 a = chart.uv[c[(k + 1) % 3]] - v, b = chart.uv[c[(k + 2) % 3]] - v;
+            const double start = std::atan2(a.y, a.x);
+            const double width = std::atan2(a.x * b.y - a.y * b.x, glm::dot(a, b));  // positive for CCW triangles
+            wedges[c[k]].emplace_back(start, width);
+        }
+    constexpr double eps = 1e-9;
+    for (auto& w : wedges) {
+        if (w.size() < 2) continue;
+        std::sort(w.begin(), w.end());
+        for (std::size_t i = 0; i < w.size(); ++i) {
+            const double nextStart = i + 1 < w.size() ? w[i + 1].first : w[0].first + 2.0 * kPi;
+            if (nextStart - w[i].first < w[i].second - eps) return true;
+        }
+    }
+    return false;
+}
+
 // True when two boundary edges that share no vertex cross (the chart folds over itself).
 bool boundarySelfIntersects(const Chart& chart) {
     std::unordered_map<std::uint64_t, int> count;
@@ -357,7 +381,7 @@ bool finishChart(const Topology& topo, const std::vector<glm::dvec3>& weldedPos,
         weighted += surface * 0.5 * (s.gammaMax2 + s.gammaMin2);
     }
     if (std::sqrt(weighted / chart.area) > maxStretch) return false;
-    return !boundarySelfIntersects(chart);
+    return !vertexFansOverlap(chart) && !boundarySelfIntersects(chart);
 }
 
 // Splits a chart in two by graph distance from its two mutually farthest faces.
@@ -565,16 +589,21 @@ public:
     bool firstFit(const Variant& v, int padding, int margin, int maxY, int& outX, int& outY) const {
         const int w = v.coverage.w, h = v.coverage.h;
         const int yEnd = std::min(maxY, size_ - margin - h);
+        const std::size_t runs = v.keepOut.size();
+        std::size_t hint = 0;  // the run that failed last fails again most of the time: test it first
         for (int y = margin; y <= yEnd; ++y) {
             int x = margin;
             while (x <= size_ - margin - w) {
                 int next = -1;
-                for (const Run& r : v.keepOut) {
+                for (std::size_t j = 0; j < runs; ++j) {
+                    const std::size_t k = j == 0 ? hint : (j <= hint ? j - 1 : j);
+                    const Run& r = v.keepOut[k];
                     const int row = y - padding + r.row;
                     if (row < 0 || row >= size_) continue;
                     const int lo = std::max(0, x - padding + r.begin), hi = std::min(size_, x - padding + r.end);
                     if (lo >= hi || prefix_[row][hi] == prefix_[row][lo]) continue;
                     next = last_[row][hi] + 1 - r.begin + padding;
+                    hint = k;
                     break;
                 }
                 if (next < 0) {
