@@ -28,8 +28,12 @@ struct Topology {
     std::vector<std::array<int, 3>> neighbour;     // across edge (k, k+1), or -1
     std::vector<std::array<bool, 3>> crease;       // edge k is a sharp crease (or no neighbour)
     std::vector<glm::dvec3> normal;                // unit face normal (zero when degenerate)
+    std::vector<glm::dvec3> smoothNormal;          // averaged over neighbours: what charts are grown on
     std::vector<double> area;
     std::vector<glm::dvec3> centroid;
+    std::vector<std::array<std::uint32_t, 3>> corner;  // welded vertex ids per face
+    std::vector<std::array<double, 3>> angle;          // surface angle at each corner
+    std::vector<int> facesAtVertex;                    // per welded vertex
 };
 
 struct PositionHash {
@@ -40,7 +44,7 @@ struct PositionHash {
     }
 };
 
-Topology buildTopology(const Mesh& mesh, double creaseCos) {
+Topology buildTopology(const Mesh& mesh, double creaseCos, int smoothingRounds) {
     Topology t;
     const std::size_t tris = mesh.triangleCount();
     t.weld.resize(mesh.vertexCount());
@@ -62,6 +66,18 @@ Topology buildTopology(const Mesh& mesh, double creaseCos) {
         t.normal[f] = len > 0 ? n / len : glm::dvec3(0.0);
         t.centroid[f] = (a + b + c) / 3.0;
     }
+    t.corner.resize(tris);
+    t.angle.resize(tris);
+    t.facesAtVertex.assign(t.weldedCount, 0);
+    for (std::size_t f = 0; f < tris; ++f)
+        for (int k = 0; k < 3; ++k) {
+            t.corner[f][k] = t.weld[mesh.indices[3 * f + k]];
+            ++t.facesAtVertex[t.corner[f][k]];
+            const glm::dvec3 p = mesh.positions[mesh.indices[3 * f + k]];
+            const glm::dvec3 e1 = glm::dvec3(mesh.positions[mesh.indices[3 * f + (k + 1) % 3]]) - p;
+            const glm::dvec3 e2 = glm::dvec3(mesh.positions[mesh.indices[3 * f + (k + 2) % 3]]) - p;
+            t.angle[f][k] = std::atan2(glm::length(glm::cross(e1, e2)), glm::dot(e1, e2));
+        }
 
     // Directed welded edge -> (triangle, edge slot); a manifold edge meets its reverse exactly once.
     std::unordered_map<std::uint64_t, std::pair<int, int>> directed;
@@ -87,6 +103,20 @@ Topology buildTopology(const Mesh& mesh, double creaseCos) {
             const bool degenerate = t.area[f] == 0.0 || t.area[g] == 0.0;
             t.crease[f][k] = !degenerate && glm::dot(t.normal[f], t.normal[g]) < creaseCos;
         }
+    // Scanned surfaces have noisy face normals; a few rounds of neighbour averaging (never across
+    // creases) keep that noise from cracking charts while real curvature stays.
+    t.smoothNormal = t.normal;
+    for (int round = 0; round < smoothingRounds; ++round) {
+        std::vector<glm::dvec3> next(tris);
+        for (std::size_t f = 0; f < tris; ++f) {
+            glm::dvec3 sum = t.smoothNormal[f] * t.area[f];
+            for (int k = 0; k < 3; ++k)
+                if (const int g = t.neighbour[f][k]; g >= 0 && !t.crease[f][k]) sum += t.smoothNormal[g] * t.area[g];
+            const double len = glm::length(sum);
+            next[f] = len > 0 ? sum / len : t.normal[f];
+        }
+        t.smoothNormal = std::move(next);
+    }
     return t;
 }
 
@@ -100,6 +130,11 @@ std::vector<std::vector<int>> growCharts(const Topology& topo, double coneCos) {
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return topo.area[a] > topo.area[b]; });
     std::vector<std::vector<int>> charts;
+    // Per welded vertex, for the chart being grown: faces and surface angle it has there.
+    std::vector<int> stamp(topo.weldedCount, -1), facesIn(topo.weldedCount, 0);
+    std::vector<double> angleIn(topo.weldedCount, 0.0);
+    constexpr double kMaxBoundaryAngle = 2.0 * kPi * 345.0 / 360.0;
+    constexpr double compactness = 0.4;  // weight of the distance from the chart centre against normal deviation
     struct Candidate {
         double cost;
         int face;
@@ -112,10 +147,29 @@ std::vector<std::vector<int>> growCharts(const Topology& topo, double coneCos) {
         std::vector<int>& chart = charts.back();
         glm::dvec3 normalSum(0.0), centroidSum(0.0);
         double areaSum = 0.0;
+        auto touch = [&](std::uint32_t v) {
+            if (stamp[v] != id) stamp[v] = id, facesIn[v] = 0, angleIn[v] = 0.0;
+        };
+        // A face may not leave a boundary vertex with almost a full turn of surface around it:
+        // on saddles that flattens into a fan that overlaps itself.
+        auto acceptable = [&](int f) {
+            for (int k = 0; k < 3; ++k) {
+                const std::uint32_t v = topo.corner[f][k];
+                touch(v);
+                const bool staysBoundary = facesIn[v] + 1 < topo.facesAtVertex[v];
+                if (staysBoundary && angleIn[v] + topo.angle[f][k] > kMaxBoundaryAngle) return false;
+            }
+            return true;
+        };
         auto add = [&](int f) {
+            for (int k = 0; k < 3; ++k) {
+                touch(topo.corner[f][k]);
+                ++facesIn[topo.corner[f][k]];
+                angleIn[topo.corner[f][k]] += topo.angle[f][k];
+            }
             chartOf[f] = id;
             chart.push_back(f);
-            normalSum += topo.normal[f] * topo.area[f];
+            normalSum += topo.smoothNormal[f] * topo.area[f];
             centroidSum += topo.centroid[f] * topo.area[f];
             areaSum += topo.area[f];
         };
@@ -126,7 +180,7 @@ std::vector<std::vector<int>> growCharts(const Topology& topo, double coneCos) {
             const glm::dvec3 centre = centroidSum / areaSum;
             const double radius = std::sqrt(areaSum / kPi);
             // Normal deviation dominates; distance from the chart centre keeps charts round.
-            return (1.0 - glm::dot(topo.normal[f], n)) + 0.1 * glm::length(topo.centroid[f] - centre) / radius;
+            return (1.0 - glm::dot(topo.smoothNormal[f], n)) + compactness * glm::length(topo.centroid[f] - centre) / radius;
         };
         std::priority_queue<Candidate> queue;
         auto push = [&](int f) {
@@ -145,12 +199,84 @@ std::vector<std::vector<int>> growCharts(const Topology& topo, double coneCos) {
                 queue.push({now, c.face});
                 continue;
             }
-            if (glm::dot(topo.normal[c.face], glm::normalize(normalSum)) < coneCos) continue;
+            if (glm::dot(topo.smoothNormal[c.face], glm::normalize(normalSum)) < coneCos || !acceptable(c.face)) continue;
             add(c.face);
             push(c.face);
         }
     }
     return charts;
+}
+
+// Region growing leaves notches (faces whose mean-normal test failed late) and slivers of a few
+// faces between big charts. Notch faces move to the chart that surrounds them and small charts join
+// the neighbour they share the most edges with, each within a relaxed cone; flattening still
+// checks every result.
+std::vector<std::vector<int>> cleanCharts(const Topology& topo, std::vector<std::vector<int>> charts,
+                                          double relaxedCos, std::size_t minFaces) {
+    const int tris = static_cast<int>(topo.area.size());
+    std::vector<int> chartOf(tris, -1);
+    std::vector<glm::dvec3> normalSum(charts.size(), glm::dvec3(0.0));
+    std::vector<std::size_t> count(charts.size(), 0);
+    for (std::size_t c = 0; c < charts.size(); ++c)
+        for (int f : charts[c]) {
+            chartOf[f] = static_cast<int>(c);
+            normalSum[c] += topo.smoothNormal[f] * topo.area[f];
+            ++count[c];
+        }
+    auto fits = [&](int f, int c) {
+        const double len = glm::length(normalSum[c]);
+        return len > 0.0 && glm::dot(topo.smoothNormal[f], normalSum[c] / len) >= relaxedCos;
+    };
+    auto move = [&](int f, int to) {
+        const int from = chartOf[f];
+        normalSum[from] -= topo.smoothNormal[f] * topo.area[f];
+        --count[from];
+        normalSum[to] += topo.smoothNormal[f] * topo.area[f];
+        ++count[to];
+        chartOf[f] = to;
+    };
+    for (int pass = 0; pass < 3; ++pass)
+        for (int f = 0; f < tris; ++f) {
+            int other = -1, same = 0, votes = 0;
+            for (int k = 0; k < 3; ++k) {
+                const int g = topo.neighbour[f][k];
+                if (g < 0 || topo.crease[f][k]) continue;
+                if (chartOf[g] == chartOf[f]) ++same;
+                else if (other < 0 || chartOf[g] == other) other = chartOf[g], ++votes;
+            }
+            // A face with at most one neighbour in its own chart is a leaf: moving it cannot split the chart.
+            if (votes >= 2 && same <= 1 && fits(f, other)) move(f, other);
+        }
+    // Smallest charts first join their best-connected compatible neighbour.
+    std::vector<std::vector<int>> members(charts.size());
+    for (int f = 0; f < tris; ++f) members[chartOf[f]].push_back(f);
+    std::vector<std::size_t> order(charts.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return count[a] < count[b]; });
+    for (std::size_t c : order) {
+        if (members[c].empty() || members[c].size() >= minFaces) continue;
+        std::unordered_map<int, int> shared;
+        for (int f : members[c])
+            for (int k = 0; k < 3; ++k) {
+                const int g = topo.neighbour[f][k];
+                if (g >= 0 && !topo.crease[f][k] && chartOf[g] != static_cast<int>(c)) ++shared[chartOf[g]];
+            }
+        int best = -1, bestShared = 0;
+        for (auto [other, n] : shared) {
+            if (n < bestShared || (n == bestShared && other > best)) continue;
+            bool all = true;
+            for (int f : members[c]) all = all && (topo.area[f] == 0.0 || fits(f, other));
+            if (all) best = other, bestShared = n;
+        }
+        if (best < 0) continue;
+        for (int f : members[c]) move(f, best);
+        members[best].insert(members[best].end(), members[c].begin(), members[c].end());
+        members[c].clear();
+    }
+    std::vector<std::vector<int>> out;
+    for (auto& m : members)
+        if (!m.empty()) out.push_back(std::move(m));
+    return out;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -291,9 +417,9 @@ bool segmentsCross(const glm::dvec2& a, const glm::dvec2& b, const glm::dvec2& c
     return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
 }
 
-// True when the triangles around some vertex overlap in angle (a fan wound past itself, or two
-// fans meeting at a pinch vertex that cover the same directions).
-bool vertexFansOverlap(const Chart& chart) {
+// A vertex around which the triangles overlap in angle (a fan wound past a full turn, or two fans
+// meeting at a pinch vertex that cover the same directions), or -1.
+int overlappingFanVertex(const Chart& chart) {
     std::vector<std::vector<std::pair<double, double>>> wedges(chart.uv.size());  // (start angle, width)
     for (const auto& c : chart.corners)
         for (int k = 0; k < 3; ++k) {
@@ -304,15 +430,16 @@ bool vertexFansOverlap(const Chart& chart) {
             wedges[c[k]].emplace_back(start, width);
         }
     constexpr double eps = 1e-9;
-    for (auto& w : wedges) {
+    for (std::size_t v = 0; v < wedges.size(); ++v) {
+        auto& w = wedges[v];
         if (w.size() < 2) continue;
         std::sort(w.begin(), w.end());
         for (std::size_t i = 0; i < w.size(); ++i) {
             const double nextStart = i + 1 < w.size() ? w[i + 1].first : w[0].first + 2.0 * kPi;
-            if (nextStart - w[i].first < w[i].second - eps) return true;
+            if (nextStart - w[i].first < w[i].second - eps) return static_cast<int>(v);
         }
     }
-    return false;
+    return -1;
 }
 
 // True when two boundary edges that share no vertex cross (the chart folds over itself).
@@ -355,33 +482,76 @@ bool boundarySelfIntersects(const Chart& chart) {
     return false;
 }
 
+constexpr int kChartOk = -2, kChartSplit = -1;
+
 // Scales uvs so uv area equals surface area, mirrors a reversed map, and says whether the chart is
 // usable: every triangle positively oriented and not collapsed, no fold, stretch within bounds.
-bool finishChart(const Topology& topo, const std::vector<glm::dvec3>& weldedPos, Chart& chart, double maxStretch) {
+// Returns kChartOk, kChartSplit, or the local vertex whose fan overlaps itself.
+int finishChart(const Topology& topo, const std::vector<glm::dvec3>& weldedPos, Chart& chart, double maxStretch) {
     double uvArea = 0.0;
     for (const auto& c : chart.corners) uvArea += signedArea(chart.uv[c[0]], chart.uv[c[1]], chart.uv[c[2]]);
-    if (uvArea == 0.0 || !std::isfinite(uvArea)) return false;
+    if (uvArea == 0.0 || !std::isfinite(uvArea)) return kChartSplit;
     if (uvArea < 0.0) {
         for (auto& uv : chart.uv) uv.x = -uv.x;
         uvArea = -uvArea;
     }
     const double scale = std::sqrt(std::max(chart.area, 1e-300) / uvArea);
     for (auto& uv : chart.uv) uv *= scale;
-    if (chart.faces.size() == 1) return true;
+    if (chart.faces.size() == 1) return kChartOk;
     double weighted = 0.0;
     for (std::size_t i = 0; i < chart.faces.size(); ++i) {
         const auto& c = chart.corners[i];
         const double a = signedArea(chart.uv[c[0]], chart.uv[c[1]], chart.uv[c[2]]);
         const double surface = topo.area[chart.faces[i]];
         // Collapsed or flipped triangles (relative to their surface area) make the chart unusable.
-        if (!(a > 1e-4 * surface) || a <= 0.0) return false;
+        if (!(a > 1e-4 * surface) || a <= 0.0) return kChartSplit;
         const Stretch s = triangleStretch(weldedPos[chart.vertexWeld[c[0]]], weldedPos[chart.vertexWeld[c[1]]],
                                           weldedPos[chart.vertexWeld[c[2]]], chart.uv[c[0]], chart.uv[c[1]],
                                           chart.uv[c[2]]);
         weighted += surface * 0.5 * (s.gammaMax2 + s.gammaMin2);
     }
-    if (std::sqrt(weighted / chart.area) > maxStretch) return false;
-    return !vertexFansOverlap(chart) && !boundarySelfIntersects(chart);
+    if (std::sqrt(weighted / chart.area) > maxStretch) return kChartSplit;
+    if (const int v = overlappingFanVertex(chart); v >= 0) return v;
+    return boundarySelfIntersects(chart) ? kChartSplit : kChartOk;
+}
+
+// The connected pieces (across neighbour edges) of a set of faces.
+std::vector<std::vector<int>> components(const Topology& topo, const std::vector<int>& faces) {
+    std::unordered_map<int, int> label;
+    for (int f : faces) label[f] = -1;
+    std::vector<std::vector<int>> out;
+    for (int seed : faces) {
+        if (label[seed] >= 0) continue;
+        const int id = static_cast<int>(out.size());
+        out.emplace_back();
+        std::vector<int> stack{seed};
+        label[seed] = id;
+        while (!stack.empty()) {
+            const int f = stack.back();
+            stack.pop_back();
+            out[id].push_back(f);
+            for (int k = 0; k < 3; ++k) {
+                auto it = label.find(topo.neighbour[f][k]);
+                if (it != label.end() && it->second < 0) it->second = id, stack.push_back(it->first);
+            }
+        }
+    }
+    return out;
+}
+
+// Flattens one chart; ok when finishChart accepts it.
+int flattenChart(const Mesh& mesh, const Topology& topo, const std::vector<glm::dvec3>& weldedPos, Chart& chart,
+                 double maxStretch) {
+    localVertices(mesh, topo, chart);
+    if (chart.faces.size() == 1) {
+        const auto& c = chart.corners[0];
+        flattenSingle({weldedPos[chart.vertexWeld[c[0]]], weldedPos[chart.vertexWeld[c[1]]],
+                       weldedPos[chart.vertexWeld[c[2]]]},
+                      chart);
+        return finishChart(topo, weldedPos, chart, maxStretch);
+    }
+    if (!flattenLscm(topo, weldedPos, chart)) return kChartSplit;
+    return finishChart(topo, weldedPos, chart, maxStretch);
 }
 
 // Splits a chart in two by graph distance from its two mutually farthest faces.
@@ -428,6 +598,8 @@ std::array<std::vector<int>, 2> splitChart(const Topology& topo, const std::vect
     return halves;
 }
 
+// Flattens a grown chart, cutting it until every piece is usable: an overlapping fan loses the faces
+// around its vertex, anything else is halved.
 void flattenRecursively(const Mesh& mesh, const Topology& topo, const std::vector<glm::dvec3>& weldedPos,
                         std::vector<int> faces, double maxStretch, std::vector<Chart>& out) {
     std::vector<std::vector<int>> pending{std::move(faces)};
@@ -435,25 +607,68 @@ void flattenRecursively(const Mesh& mesh, const Topology& topo, const std::vecto
         Chart chart;
         chart.faces = std::move(pending.back());
         pending.pop_back();
-        localVertices(mesh, topo, chart);
-        bool ok;
-        if (chart.faces.size() == 1) {
-            const auto& c = chart.corners[0];
-            flattenSingle({weldedPos[chart.vertexWeld[c[0]]], weldedPos[chart.vertexWeld[c[1]]],
-                           weldedPos[chart.vertexWeld[c[2]]]},
-                          chart);
-            ok = finishChart(topo, weldedPos, chart, maxStretch);
-        } else {
-            ok = flattenLscm(topo, weldedPos, chart) && finishChart(topo, weldedPos, chart, maxStretch);
-        }
-        if (ok) {
+        const int verdict = flattenChart(mesh, topo, weldedPos, chart, maxStretch);
+        if (verdict == kChartOk) {
             out.push_back(std::move(chart));
             continue;
         }
+        std::vector<int> fan, rest;
+        if (verdict >= 0 && chart.faces.size() > 8) {
+            for (std::size_t i = 0; i < chart.faces.size(); ++i) {
+                const auto& c = chart.corners[i];
+                (c[0] == verdict || c[1] == verdict || c[2] == verdict ? fan : rest).push_back(chart.faces[i]);
+            }
+        }
+        if (!fan.empty() && !rest.empty()) {
+            for (auto& piece : components(topo, rest)) pending.push_back(std::move(piece));
+            for (auto& piece : components(topo, fan)) pending.push_back(std::move(piece));
+            continue;
+        }
         auto halves = splitChart(topo, chart.faces);
-        pending.push_back(std::move(halves[0]));
-        pending.push_back(std::move(halves[1]));
+        for (auto& half : halves)
+            for (auto& piece : components(topo, half)) pending.push_back(std::move(piece));
     }
+}
+
+// Small charts (left over by growing or cut off by flattening) join a neighbouring chart when the
+// union still flattens cleanly.
+void mergeSmallCharts(const Mesh& mesh, const Topology& topo, const std::vector<glm::dvec3>& weldedPos,
+                      std::vector<Chart>& charts, double maxStretch, std::size_t smallFaces) {
+    std::vector<int> chartOf(topo.area.size(), -1);
+    for (std::size_t c = 0; c < charts.size(); ++c)
+        for (int f : charts[c].faces) chartOf[f] = static_cast<int>(c);
+    std::vector<std::size_t> order(charts.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return charts[a].faces.size() < charts[b].faces.size(); });
+    std::vector<bool> gone(charts.size(), false);
+    for (std::size_t c : order) {
+        if (gone[c] || charts[c].faces.size() >= smallFaces) continue;
+        std::unordered_map<int, int> shared;
+        for (int f : charts[c].faces)
+            for (int k = 0; k < 3; ++k) {
+                const int g = topo.neighbour[f][k];
+                if (g >= 0 && !topo.crease[f][k] && chartOf[g] != static_cast<int>(c)) ++shared[chartOf[g]];
+            }
+        std::vector<std::pair<int, int>> candidates(shared.begin(), shared.end());
+        std::sort(candidates.begin(), candidates.end(),
+                  [](auto& a, auto& b) { return a.second > b.second || (a.second == b.second && a.first < b.first); });
+        for (std::size_t i = 0; i < candidates.size() && i < 3; ++i) {
+            const int other = candidates[i].first;
+            Chart merged;
+            merged.faces = charts[other].faces;
+            merged.faces.insert(merged.faces.end(), charts[c].faces.begin(), charts[c].faces.end());
+            if (flattenChart(mesh, topo, weldedPos, merged, maxStretch) != kChartOk) continue;
+            for (int f : charts[c].faces) chartOf[f] = other;
+            charts[other] = std::move(merged);
+            gone[c] = true;
+            break;
+        }
+    }
+    std::vector<Chart> kept;
+    for (std::size_t c = 0; c < charts.size(); ++c)
+        if (!gone[c]) kept.push_back(std::move(charts[c]));
+    charts = std::move(kept);
 }
 
 // Rotates a chart so its minimum-area bounding rectangle is axis aligned (rotating calipers).
@@ -576,7 +791,7 @@ struct Variant {
 // The atlas: per row, a prefix count of occupied texels and the last occupied column before each.
 class Atlas {
 public:
-    explicit Atlas(int size) : size_(size), prefix_(size), last_(size) {
+    explicit Atlas(int size) : size_(size), prefix_(size), last_(size), maxGap_(size, size) {
         for (int y = 0; y < size; ++y) {
             prefix_[y].assign(size + 1, 0);
             last_[y].assign(size + 1, -1);
@@ -591,7 +806,20 @@ public:
         const int yEnd = std::min(maxY, size_ - margin - h);
         const std::size_t runs = v.keepOut.size();
         std::size_t hint = 0;  // the run that failed last fails again most of the time: test it first
+        std::size_t rowHint = 0;
         for (int y = margin; y <= yEnd; ++y) {
+            // Rows whose widest free gap is narrower than a run cannot host the chart at any x.
+            bool rowPossible = true;
+            for (std::size_t j = 0; j < runs && rowPossible; ++j) {
+                const std::size_t k = j == 0 ? rowHint : (j <= rowHint ? j - 1 : j);
+                const Run& r = v.keepOut[k];
+                const int row = y - padding + r.row;
+                if (row < 0 || row >= size_) continue;
+                // A keep-out run may hang over the atlas border by padding - margin on either side.
+                const int needed = r.end - r.begin - 2 * std::max(0, padding - margin);
+                if (maxGap_[row] < needed) rowPossible = false, rowHint = k;
+            }
+            if (!rowPossible) continue;
             int x = margin;
             while (x <= size_ - margin - w) {
                 int next = -1;
@@ -621,16 +849,21 @@ public:
             for (int c = r.begin; c < r.end; ++c) occupied_[static_cast<std::size_t>(y + r.row) * size_ + x + c] = 1;
         for (int row = y; row < y + v.coverage.h; ++row) {
             const std::uint8_t* line = &occupied_[static_cast<std::size_t>(row) * size_];
+            int gap = 0, widest = 0;
             for (int c = 0; c < size_; ++c) {
                 prefix_[row][c + 1] = prefix_[row][c] + line[c];
                 last_[row][c + 1] = line[c] ? c : last_[row][c];
+                gap = line[c] ? 0 : gap + 1;
+                widest = std::max(widest, gap);
             }
+            maxGap_[row] = widest;
         }
     }
 
 private:
     int size_;
     std::vector<std::vector<int>> prefix_, last_;
+    std::vector<int> maxGap_;  // widest run of free texels per row
     std::vector<std::uint8_t> occupied_;
 };
 
@@ -778,13 +1011,19 @@ UnwrapResult unwrap(const Mesh& mesh, const UnwrapOptions& options) {
     if (options.padding < 0 || options.padding > options.size / 8)
         throw Error(fmt::format("unwrap: padding {} is outside 0..{}", options.padding, options.size / 8));
 
-    const Topology topo = buildTopology(mesh, std::cos(options.creaseAngleDeg * kPi / 180.0));
+    constexpr int kNormalSmoothingRounds = 3;
+    constexpr std::size_t kSmallChartFaces = 24;
+    const Topology topo =
+        buildTopology(mesh, std::cos(options.creaseAngleDeg * kPi / 180.0), kNormalSmoothingRounds);
     std::vector<glm::dvec3> weldedPos(topo.weldedCount);
     for (std::size_t v = 0; v < mesh.vertexCount(); ++v) weldedPos[topo.weld[v]] = mesh.positions[v];
 
     std::vector<Chart> charts;
-    for (auto& faces : growCharts(topo, std::cos(options.maxChartAngleDeg * kPi / 180.0)))
-        flattenRecursively(mesh, topo, weldedPos, std::move(faces), options.maxChartStretch, charts);
+    const auto grown = cleanCharts(topo, growCharts(topo, std::cos(options.maxChartAngleDeg * kPi / 180.0)),
+                                   std::cos(std::min(89.0, options.maxChartAngleDeg + 15.0) * kPi / 180.0),
+                                   kSmallChartFaces);
+    for (const auto& faces : grown) flattenRecursively(mesh, topo, weldedPos, faces, options.maxChartStretch, charts);
+    mergeSmallCharts(mesh, topo, weldedPos, charts, options.maxChartStretch, kSmallChartFaces);
     for (Chart& c : charts) alignToBoundingBox(c);
 
     // Largest uniform texel density at which everything still packs (bisection on the fill).

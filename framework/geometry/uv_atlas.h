@@ -11,7 +11,7 @@ namespace nm {
 struct UnwrapOptions {
     int size = 1024;                 // texture size the gutters and packing are computed for
     int padding = 4;                 // empty texels between any two charts (and half of it at the border)
-    float maxChartAngleDeg = 65.0f;  // largest angle between a face normal and its chart's mean normal
+    float maxChartAngleDeg = 50.0f;  // largest angle between a face normal and its chart's mean normal
     float creaseAngleDeg = 70.0f;    // edges whose dihedral angle exceeds this always cut
     float maxChartStretch = 1.35f;   // charts whose L2 stretch exceeds this are split
 };

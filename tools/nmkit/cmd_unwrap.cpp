@@ -53,7 +53,7 @@ int run(int argc, char** argv) {
                 [&](const std::string& v) { options.size = nm::parseInt("--size", v, 16, 16384); })
         .option("--padding", "PX", "empty texels between charts (default 4)",
                 [&](const std::string& v) { options.padding = nm::parseInt("--padding", v, 0, 256); })
-        .option("--chart-angle", "DEG", "largest normal deviation inside a chart (default 65)",
+        .option("--chart-angle", "DEG", "largest normal deviation inside a chart (default 50)",
                 [&](const std::string& v) { options.maxChartAngleDeg = nm::parseFloat("--chart-angle", v); })
         .option("--layout", "PNG", "also write the chart layout as an image",
                 [&](const std::string& v) { layout = v; });

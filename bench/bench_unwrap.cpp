@@ -1,0 +1,53 @@
+// uv atlas quality and time on real meshes: run build/bin/bench_unwrap.
+// Counters: utilisation (covered fraction of 1024^2), charts, L2 stretch, angle and area distortion.
+// For scale: xatlas reached 0.54 utilisation with 56 charts on the 4.8k bunny (models/bunny-low-4800.obj).
+#include <filesystem>
+
+#include <benchmark/benchmark.h>
+
+#include "geometry/simplify.h"
+#include "geometry/uv_atlas.h"
+#include "io/mesh_io.h"
+
+namespace {
+
+nm::Mesh load(const char* relative, std::size_t triangles) {
+    nm::Mesh mesh = nm::readMesh(std::filesystem::path(NMKIT_SHARED_DATA) / relative);
+    if (triangles == 0) return mesh;
+    nm::SimplifyOptions options;
+    options.targetTriangles = triangles;
+    return nm::simplify(mesh, options).mesh;
+}
+
+void unwrapMesh(benchmark::State& state, const char* relative, std::size_t triangles, int padding) {
+    if (!std::filesystem::exists(std::filesystem::path(NMKIT_SHARED_DATA) / relative)) {
+        state.SkipWithError("shared data not present");
+        return;
+    }
+    const nm::Mesh mesh = load(relative, triangles);
+    nm::UnwrapOptions options;
+    options.size = 1024;
+    options.padding = padding;
+    nm::AtlasQuality q;
+    for (auto _ : state) q = nm::unwrap(mesh, options).quality;
+    state.counters["triangles"] = static_cast<double>(mesh.triangleCount());
+    state.counters["utilisation"] = q.utilisation;
+    state.counters["charts"] = static_cast<double>(q.charts);
+    state.counters["L2_stretch"] = q.l2Stretch;
+    state.counters["angle_dist"] = q.angleDistortion;
+    state.counters["area_dist"] = q.areaDistortion;
+}
+
+}  // namespace
+
+#define UNWRAP_CASE(name, file, triangles, padding)                                              \
+    BENCHMARK_CAPTURE(unwrapMesh, name, file, triangles, padding)->Unit(benchmark::kSecond)->Iterations(1)
+
+UNWRAP_CASE(bunny_4800_pad4, "models/stanford-bunny.obj", 4800, 4);
+UNWRAP_CASE(bunny_4800_pad2, "models/stanford-bunny.obj", 4800, 2);
+UNWRAP_CASE(xatlas_bunny_low_4800_pad4, "models/bunny-low-4800.obj", 0, 4);
+UNWRAP_CASE(spot_pad4, "models/spot.obj", 0, 4);
+UNWRAP_CASE(ogre_pad4, "models/ogre.obj", 0, 4);
+UNWRAP_CASE(nefertiti_pad4, "models/nefertiti.obj", 0, 4);
+
+BENCHMARK_MAIN();
