@@ -201,6 +201,18 @@ struct Viewer::Impl {
     int screenshotCount = 0;
     double lastFrameMs = 0.0;
     std::vector<int> scriptedKeys;
+    // Start-up stages (name, end time) for the first-frame line.
+    std::vector<std::pair<const char*, Clock::time_point>> stages;
+    void stage(const char* name) { stages.emplace_back(name, Clock::now()); }
+    std::string stageSummary() const {
+        std::string s;
+        Clock::time_point previous = kProcessStart;
+        for (const auto& [name, t] : stages) {
+            s += fmt::format("{}{} {:.3f}", s.empty() ? "" : ", ", name, std::chrono::duration<double>(t - previous).count());
+            previous = t;
+        }
+        return s;
+    }
 
     void zoom(float steps) {
         camera.distance = std::clamp(camera.distance * std::pow(0.9f, steps), home.distance * 0.05f, home.distance * 5.0f);
@@ -518,8 +530,9 @@ struct Viewer::Impl {
             std::string what = display == Display::Lit ? effect : display == Display::VertexLit ? "gouraud (vertex-lit)"
                                                                                                : "map view: " + mapShown;
             if (split) what = fmt::format("split: {} | {}", options.splitLeft, normalMappedEffect());
-            const std::string text = fmt::format("effect: {}\ntriangles: {}\nmaps: {}\nframe: {:.1f} ms\nh: help", what,
-                                                 scene.mesh.triangleCount(), mapSummary(scene.maps), lastFrameMs);
+            const std::string frameTime = lastFrameMs > 0 ? fmt::format("{:.1f} ms", lastFrameMs) : "-";
+            const std::string text = fmt::format("effect: {}\ntriangles: {}\nmaps: {}\nframe: {}\nh: help", what,
+                                                 scene.mesh.triangleCount(), mapSummary(scene.maps), frameTime);
             const float pad = 4.0f * scale;
             overlay->rect(0, 0, BitmapFont::textWidth(text) * scale + 2 * pad, BitmapFont::textHeight(text) * scale + 2 * pad,
                           panel);
@@ -541,6 +554,7 @@ struct Viewer::Impl {
 
 Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<Impl>()) {
     Impl& r = *impl_;
+    r.stage("start+scene");
     r.scene = std::move(scene);
     r.options = std::move(options);
     if (r.options.offscreen && r.options.frames == 0) r.options.frames = 1;
@@ -561,10 +575,13 @@ Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<
         r.context = std::move(window);
         r.window->setSwapInterval(r.options.noVsync ? 0 : 1);
     }
+    r.stage("context");
     r.renderer = std::make_unique<render::Renderer>(*r.context, r.effectsDir);
     r.overlay = std::make_unique<Overlay>(*r.context);
+    r.stage("overlay");
     r.renderer->setMesh(r.scene.mesh);
     for (const auto& [role, image] : r.scene.maps) r.renderer->setTexture(role, image);
+    r.stage("maps");
     r.showOverlay = !r.options.noOverlay;
     r.split = r.options.split;
     r.frameView();
@@ -578,6 +595,7 @@ Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<
     r.effect = start;
     r.features = r.renderer->features();
     r.updateTitle();
+    r.stage("shaders");
     r.scriptedKeys = std::move(scripted);
 
     if (r.window) {
@@ -645,10 +663,12 @@ int Viewer::run() {
             if (!r.window) shots();
             r.lastFrameMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
             r.dirty = false;
-            if (++frame == 1)
-                r.say(fmt::format("first frame after {:.3f} s ({}x{}, effect {})",
+            if (++frame == 1) {
+                r.stage("frame");
+                r.say(fmt::format("first frame after {:.3f} s ({}x{}, effect {}; {})",
                                   std::chrono::duration<double>(Clock::now() - kProcessStart).count(),
-                                  r.context->width(), r.context->height(), r.effect));
+                                  r.context->width(), r.context->height(), r.effect, r.stageSummary()));
+            }
             if (last) break;
         }
         if (!r.window) continue;
