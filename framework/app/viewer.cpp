@@ -1,9 +1,11 @@
 #include "app/viewer.h"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <set>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -113,7 +115,19 @@ const std::vector<EffectSlot>& effectSlots() {
 }
 
 std::pair<std::string, std::filesystem::path> parseMapArgument(const std::string& text) {
-    if (const auto eq = text.find('='); eq != std::string::npos && eq > 0) return {text.substr(0, eq), text.substr(eq + 1)};
+    if (const auto eq = text.find('='); eq != std::string::npos && eq > 0) {
+        const std::string role = text.substr(0, eq);
+        if (std::all_of(role.begin(), role.end(), [](unsigned char c) { return std::islower(c) || std::isdigit(c) || c == '-'; }))
+            return {role, text.substr(eq + 1)};
+    }
+    std::string stem = std::filesystem::path(text).stem().string();
+    std::transform(stem.begin(), stem.end(), stem.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    auto has = [&](const char* word) { return stem.find(word) != std::string::npos; };
+    // Names the baker's outputs and the ATI samples use; anything else is an object-space map.
+    if (has("occlusion") || has("_ao")) return {"occlusion-map", text};
+    if (has("bent")) return {"bent-normal-map", text};
+    if (has("detail")) return {"detail-map", text};
+    if (has("tangent") || has("_ts")) return {"tangent-normal-map", text};
     return {"normal-map", text};
 }
 

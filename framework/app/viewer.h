@@ -49,7 +49,9 @@ struct ViewerOptions {
 // Adds the options above to a command line (shared by `nmkit view` and the demos).
 void addViewerOptions(ArgParser& parser, ViewerOptions& options);
 
-// "ROLE=PATH" or PATH (role guessed from the file name, "normal-map" by default).
+// "ROLE=PATH" (ROLE of a-z, 0-9 and '-'), or PATH with the role guessed from the file name: ...occlusion... or ..._ao...
+// -> occlusion-map, ...bent... -> bent-normal-map, ...detail... -> detail-map, ...tangent... or
+// ..._ts... -> tangent-normal-map, anything else -> normal-map (object space).
 std::pair<std::string, std::filesystem::path> parseMapArgument(const std::string& text);
 // Reads a mesh (smooth normals when it has none) and its maps.
 SceneData loadScene(const std::string& meshPath, const std::vector<std::string>& maps);

@@ -163,6 +163,14 @@ TEST(ViewerMaps, RoleComesFromTheArgumentOrDefaultsToNormalMap) {
     auto [role2, path2] = nm::app::parseMapArgument("bunny.png");
     EXPECT_EQ(role2, "normal-map");
     EXPECT_EQ(path2, "bunny.png");
+    EXPECT_EQ(nm::app::parseMapArgument("out/Bunny_Occlusion.png").first, "occlusion-map");
+    EXPECT_EQ(nm::app::parseMapArgument("car_ao.tga").first, "occlusion-map");
+    EXPECT_EQ(nm::app::parseMapArgument("bunny_bent.png").first, "bent-normal-map");
+    EXPECT_EQ(nm::app::parseMapArgument("bricks-detail.png").first, "detail-map");
+    EXPECT_EQ(nm::app::parseMapArgument("bunny-tangent.png").first, "tangent-normal-map");
+    EXPECT_EQ(nm::app::parseMapArgument("CarNormalsWS.tga").first, "normal-map");
+    // A '=' after something that is no role name belongs to the path.
+    EXPECT_EQ(nm::app::parseMapArgument("./x=y.png").second, "./x=y.png");
 }
 
 TEST(OverlayLines, WireframeHasEachEdgeOnceAndVectorsHaveTheirLength) {
