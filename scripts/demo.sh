@@ -8,6 +8,6 @@ mkdir -p out
 build/bin/nmkit demo -o out/default-scene.png
 echo "default scene rendered offscreen: $(pwd)/out/default-scene.png"
 if [ -n "${DISPLAY:-}" ] && build/bin/nmkit view --help >/dev/null 2>&1; then
-  echo "opening the viewer: drag to orbit, wheel to zoom, 1 = gouraud, 2 = object-space, q / Esc = quit"
+  echo "opening the viewer: drag to orbit, wheel to zoom, 1-9 effects, s split screen, h help, q / Esc quit"
   build/bin/nmkit view
 fi
