@@ -3,6 +3,7 @@
 # LOG, waits for its first-frame line, finds its window by TITLE, then sends each key of KEYS with
 # xdotool and waits for the viewer's answer line ("key NAME: ...") before sending the next, so no
 # step depends on timing. The last key should quit; the exit status is the program's.
+# A KEYS entry "resize:WxH" resizes the window instead and waits for the viewer's "resize:" line.
 # Usage: viewer_session.sh LOG TITLE "KEYS" COMMAND [ARGS...]
 # Waits are generous (60 s for the first frame, 30 s per key) because CI machines are loaded.
 set -uo pipefail
@@ -32,6 +33,12 @@ wid=$(xdotool search --sync --limit 1 --name "$title" 2>/dev/null | head -1)
 for key in $keys; do
   answered=$(grep -c "^key " "$log")
   case $key in
+    resize:*)
+      resized=$(grep -c "^resize: " "$log")
+      size=${key#resize:}
+      xdotool windowsize "$wid" "${size%x*}" "${size#*x}" || fail "xdotool could not resize"
+      wait_for "^resize: " $((resized + 1)) 30 || fail "no answer to $key"
+      continue ;;
     q|Escape)
       # The window is gone before xdotool sends the release, which xdotool reports as an error.
       xdotool key --window "$wid" "$key" 2>/dev/null || true

@@ -634,7 +634,10 @@ Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<
             impl_->zoom(static_cast<float>(offset));
             impl_->dirty = true;
         };
-        callbacks.onResize = [this](int, int) { impl_->dirty = true; };
+        callbacks.onResize = [this](int width, int height) {
+            impl_->say(fmt::format("resize: {}x{}", width, height));
+            impl_->dirty = true;
+        };
         callbacks.onDrop = [this](const std::vector<std::string>& paths) { impl_->onDrop(paths); };
         r.window->setCallbacks(std::move(callbacks));
     }

@@ -87,6 +87,20 @@ int differingPixels(const nm::Image& a, const nm::Image& b, int x0 = 0, int x1 =
     return n;
 }
 
+// Fraction of pixels that differ from the default background (i.e. show the mesh or the overlay).
+double coverage(const nm::Image& image) {
+    const glm::vec3 background = nm::render::Lighting{}.background;
+    int covered = 0;
+    for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x)
+            for (int c = 0; c < 3; ++c)
+                if (std::abs(image.at(x, y)[c] - background[c]) > 2.0f / 255.0f) {
+                    ++covered;
+                    break;
+                }
+    return static_cast<double>(covered) / (image.width * image.height);
+}
+
 }  // namespace
 
 TEST(BitmapFont, EveryGlyphIsFiveBySevenInkOnlyInside) {
@@ -365,6 +379,19 @@ TEST(ViewerWindow, ScreenshotOfEachModeMatchesTheOffscreenRender) {
     }
 }
 
+TEST(ViewerWindow, ResizingTheWindowResizesTheFrame) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    const Session s = runSession("nmkit view", "p resize:200x100 p q", viewCommand(""));
+    ASSERT_EQ(s.status, 0) << s.log;
+    EXPECT_NE(s.log.find("resize: 200x100"), std::string::npos) << s.log;
+    const nm::Image before = nm::readImage(s.dir / "nmkit-view-001.png"), after = nm::readImage(s.dir / "nmkit-view-002.png");
+    EXPECT_EQ(before.width, kWidth);
+    EXPECT_EQ(after.width, 200);
+    EXPECT_EQ(after.height, 100);
+    // The mesh is still in view, not stretched off the frame.
+    EXPECT_GT(coverage(after), 0.1);
+}
+
 TEST(DemoWindow, EveryDemoStartsRendersAndQuitsOnQ) {
     if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
     int demos = 0;
@@ -380,7 +407,7 @@ TEST(DemoWindow, EveryDemoStartsRendersAndQuitsOnQ) {
         ASSERT_TRUE(std::filesystem::exists(shot)) << name << "\n" << s.log;
         const nm::Image image = nm::readImage(shot);
         EXPECT_EQ(image.width, kWidth);
-        EXPECT_GT(differingPixels(image, nm::Image(kWidth, kHeight, 3, 0.0f)), kWidth * kHeight / 10) << name;
+        EXPECT_GT(coverage(image), 0.1) << name;
     }
     EXPECT_GE(demos, 1) << "no demo-* programs in " << NMKIT_BIN_DIR;
 }
@@ -398,7 +425,9 @@ TEST(DemoOffscreen, EveryDemoRendersHeadless) {
                                                 (dir / "log.txt").string());
         EXPECT_EQ(std::system(command.c_str()), 0) << name << ": " << readText(dir / "log.txt");
         ASSERT_TRUE(std::filesystem::exists(shot)) << name;
-        EXPECT_EQ(nm::readImage(shot).height, kHeight);
+        const nm::Image image = nm::readImage(shot);
+        EXPECT_EQ(image.height, kHeight);
+        EXPECT_GT(coverage(image), 0.1) << name;
     }
     EXPECT_GE(demos, 1);
 }
