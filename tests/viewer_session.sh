@@ -3,7 +3,9 @@
 # LOG, waits for its first-frame line, finds its window by TITLE, then sends each key of KEYS with
 # xdotool and waits for the viewer's answer line ("key NAME: ...") before sending the next, so no
 # step depends on timing. The last key should quit; the exit status is the program's.
-# A KEYS entry "resize:WxH" resizes the window instead and waits for the viewer's "resize:" line.
+# A KEYS entry "resize:WxH" resizes the window instead and waits for the viewer's "resize:" line;
+# "drag:BUTTON:DX,DY" drags with mouse button 1/2/3 from the window's centre and waits for "drag:";
+# "wheel:up" / "wheel:down" turns the wheel one step and waits for "wheel:".
 # Usage: viewer_session.sh LOG TITLE "KEYS" COMMAND [ARGS...]
 # Waits are generous (60 s for the first frame, 30 s per key) because CI machines are loaded.
 set -uo pipefail
@@ -38,6 +40,21 @@ for key in $keys; do
       size=${key#resize:}
       xdotool windowsize "$wid" "${size%x*}" "${size#*x}" || fail "xdotool could not resize"
       wait_for "^resize: " $((resized + 1)) 30 || fail "no answer to $key"
+      continue ;;
+    drag:*)
+      dragged=$(grep -c "^drag: " "$log")
+      spec=${key#drag:} button=${spec%%:*} delta=${spec#*:}
+      eval "$(xdotool getwindowgeometry --shell "$wid")"
+      xdotool mousemove --window "$wid" $((WIDTH / 2)) $((HEIGHT / 2)) mousedown "$button" \
+        mousemove_relative -- "${delta%,*}" "${delta#*,}" mouseup "$button" || fail "xdotool could not drag"
+      wait_for "^drag: " $((dragged + 1)) 30 || fail "no answer to $key"
+      continue ;;
+    wheel:*)
+      turned=$(grep -c "^wheel: " "$log")
+      [ "${key#wheel:}" = up ] && wheel=4 || wheel=5
+      eval "$(xdotool getwindowgeometry --shell "$wid")"
+      xdotool mousemove --window "$wid" $((WIDTH / 2)) $((HEIGHT / 2)) click "$wheel" || fail "xdotool could not scroll"
+      wait_for "^wheel: " $((turned + 1)) 30 || fail "no answer to $key"
       continue ;;
     q|Escape)
       # The window is gone before xdotool sends the release, which xdotool reports as an error.

@@ -630,8 +630,21 @@ Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<
             }
             v.dirty = true;
         };
+        callbacks.onButton = [this](int button, bool pressed) {
+            // One line per finished drag, so scripts can wait for it.
+            if (pressed) return;
+            Impl& v = *impl_;
+            if (button == Window::MouseLeft)
+                v.say(fmt::format("drag: orbit to yaw {:.1f} pitch {:.1f}", v.camera.yawDeg, v.camera.pitchDeg));
+            else if (button == Window::MouseMiddle)
+                v.say(fmt::format("drag: pan to target {:.3f},{:.3f},{:.3f}", v.camera.target.x, v.camera.target.y,
+                                  v.camera.target.z));
+            else if (button == Window::MouseRight)
+                v.say(fmt::format("drag: zoom to distance {:.3f}", v.camera.distance));
+        };
         callbacks.onScroll = [this](double offset) {
             impl_->zoom(static_cast<float>(offset));
+            impl_->say(fmt::format("wheel: zoom to distance {:.3f}", impl_->camera.distance));
             impl_->dirty = true;
         };
         callbacks.onResize = [this](int width, int height) {

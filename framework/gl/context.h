@@ -59,6 +59,7 @@ public:
         std::function<void(double dx, double dy)> onDrag;         // pointer motion with the left button held
         // Pointer motion with any button held (MouseLeft/Middle/Right); called besides onDrag.
         std::function<void(int button, double dx, double dy)> onButtonDrag;
+        std::function<void(int button, bool pressed)> onButton;  // a mouse button went down or up
         std::function<void(double offset)> onScroll;              // wheel
         std::function<void(int width, int height)> onResize;      // framebuffer size in pixels
         std::function<void(const std::vector<std::string>& paths)> onDrop;  // files dropped on the window

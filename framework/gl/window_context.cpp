@@ -52,6 +52,10 @@ public:
             self->lastY_ = y;
             self->havePointer_ = true;
         });
+        glfwSetMouseButtonCallback(window_, [](GLFWwindow* w, int button, int action, int) {
+            auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
+            if (self->callbacks_.onButton && action != GLFW_REPEAT) self->callbacks_.onButton(button, action == GLFW_PRESS);
+        });
         glfwSetScrollCallback(window_, [](GLFWwindow* w, double, double dy) {
             auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
             if (self->callbacks_.onScroll) self->callbacks_.onScroll(dy);

@@ -392,6 +392,21 @@ TEST(ViewerWindow, ResizingTheWindowResizesTheFrame) {
     EXPECT_GT(coverage(after), 0.1);
 }
 
+TEST(ViewerWindow, MouseOrbitsPansAndZoomsAndResetRestoresTheView) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    const Session s = runSession("nmkit view",
+                                 "p drag:1:40,0 p drag:2:0,20 p drag:3:0,-30 p wheel:down p r p q",
+                                 viewCommand("--no-overlay"));
+    ASSERT_EQ(s.status, 0) << s.log;
+    for (const char* line : {"drag: orbit to yaw", "drag: pan to target", "drag: zoom to distance", "wheel: zoom to distance",
+                             "key r: view reset"})
+        EXPECT_NE(s.log.find(line), std::string::npos) << line << "\n" << s.log;
+    std::vector<nm::Image> shots;
+    for (int i = 1; i <= 6; ++i) shots.push_back(nm::readImage(s.dir / fmt::format("nmkit-view-{:03}.png", i)));
+    for (int i = 1; i <= 4; ++i) EXPECT_GT(differingPixels(shots[i], shots[i - 1]), 100) << "step " << i;
+    EXPECT_EQ(differingPixels(shots[5], shots[0]), 0);  // r: back to the first view
+}
+
 TEST(DemoWindow, EveryDemoStartsRendersAndQuitsOnQ) {
     if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
     int demos = 0;
