@@ -660,6 +660,8 @@ Viewer::~Viewer() = default;
 
 void Viewer::handleKey(int key) { impl_->handleKey(key); }
 
+void Viewer::load(const std::vector<std::string>& paths) { impl_->onDrop(paths); }
+
 int Viewer::run() {
     Impl& r = *impl_;
     r.say(fmt::format("viewing {} with {} ({})", r.scene.name, r.effect, r.context->description()));

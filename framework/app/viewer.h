@@ -75,6 +75,9 @@ public:
     int run();
     // One key action (GLFW key codes: 'A'..'Z', '0'..'9', gl::Window::Key*). Prints one line.
     void handleKey(int key);
+    // What dropping files on the window does: meshes replace the mesh, images ([ROLE=]PATH) set a map.
+    // Errors are printed ("drop: error: ..."), not thrown.
+    void load(const std::vector<std::string>& paths);
 
 private:
     struct Impl;

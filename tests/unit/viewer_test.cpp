@@ -287,6 +287,34 @@ TEST(ViewerOffscreen, UnknownStartEffectAndMissingMapsFail) {
     }
 }
 
+TEST(ViewerOffscreen, DroppedMeshesAndMapsAreLoadedAndBadFilesOnlyReported) {
+    NMKIT_REQUIRE_SHARED("ati/CarLow.nmf");
+    const auto dir = nm::test::scratchDir();
+    nm::app::ViewerOptions o;
+    o.width = kWidth;
+    o.height = kHeight;
+    o.samples = 1;
+    o.offscreen = true;
+    o.noOverlay = true;
+    o.screenshot = (dir / "car.png").string();
+    nm::app::Viewer viewer(defaultScene(), o);
+    viewer.load({(dir / "missing.obj").string(), nm::test::sharedData("ati/CarLow.nmf").string(),
+                 nm::test::sharedData("ati/CarNormalsWS.tga").string()});
+    ASSERT_EQ(viewer.run(), 0);
+    // The car with its own object-space map, framed anew: the offscreen renderer's image of it.
+    nm::app::SceneData car = nm::app::loadScene(nm::test::sharedData("ati/CarLow.nmf").string(),
+                                                {nm::test::sharedData("ati/CarNormalsWS.tga").string()});
+    auto context = nm::gl::createOffscreenContext(kWidth, kHeight, 1);
+    nm::render::Renderer renderer(*context);
+    renderer.setMesh(car.mesh);
+    renderer.setTexture("normal-map", car.maps.at("normal-map"));
+    renderer.setEffect("object-space");
+    const auto camera = nm::render::Camera::framing(car.mesh, float(kWidth) / kHeight, 50.0f, 20.0f);
+    const auto d = nm::test::compareImages(nm::readImage(dir / "car.png"), rgbOf(renderer.renderImage(camera, {})),
+                                           {0, 0.0, 0.0});
+    EXPECT_EQ(d.maxChannelDiff, 0) << d.summary();
+}
+
 // Under Xvfb: the window, xdotool keys and the 'p' screenshots.
 namespace {
 
