@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "app/viewer.h"
 
@@ -14,10 +15,23 @@ namespace nm::app {
 std::filesystem::path cacheDir();
 
 // The cached map `name` (e.g. "bunny-object.png"): baked once with
-// `nmkit bake LOW HIGH <bakeArguments> -o CACHE/name` when missing. nullopt (after printing why)
-// when the inputs or the bake command are missing or the bake fails.
+// `nmkit bake LOW HIGH <bakeArguments> -o CACHE/name` when it or one of `alsoWritten` (files the
+// arguments make the baker write into the cache, e.g. --occlusion-out) is missing. nullopt (after
+// printing why) when the inputs or the bake command are missing or the bake fails. In
+// bakeArguments "{cache}" stands for the cache folder.
 std::optional<std::filesystem::path> cachedBake(const std::filesystem::path& low, const std::filesystem::path& high,
-                                                const std::string& bakeArguments, const std::string& name);
+                                                const std::string& bakeArguments, const std::string& name,
+                                                const std::vector<std::string>& alsoWritten = {});
+
+// Which baked maps bakedBunny() provides.
+struct BunnyMaps {
+    bool objectSpace = false;   // "normal-map", 1024^2
+    bool tangentSpace = false;  // "tangent-normal-map", 1024^2
+    bool occlusion = false;     // "occlusion-map" and "bent-normal-map" (tangent space), 512^2, 48 rays
+};
+// The low-poly bunny with the maps asked for, baked from the full bunny in sharedDataDir/models;
+// nullopt when the data or the baker is missing.
+std::optional<SceneData> bakedBunny(const std::filesystem::path& sharedDataDir, const BunnyMaps& maps);
 
 // The low-poly Stanford bunny (bunny-low-4800.obj from sharedDataDir/models) with its object-space
 // normal map baked from the full bunny; the default procedural scene when either is unavailable.
