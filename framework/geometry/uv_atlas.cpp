@@ -725,7 +725,7 @@ glm::dvec2 rotate90(const glm::dvec2& q, int h) { return {h - q.y, q.x}; }
 
 // Texels touched by the triangle (closed), found per row from the triangle clipped to the row's slab.
 void rasterConservative(Grid& g, const glm::dvec2& a, const glm::dvec2& b, const glm::dvec2& c) {
-    const double eps = 1e-4;  // covers float rounding of the final uvs
+    const double eps = 1e-3;  // covers float rounding of the final uvs (6e-8 relative, up to 16384 texels)
     const double ymin = std::min({a.y, b.y, c.y}) - eps, ymax = std::max({a.y, b.y, c.y}) + eps;
     const int y0 = std::max(0, static_cast<int>(std::floor(ymin))), y1 = std::min(g.h - 1, static_cast<int>(std::floor(ymax)));
     const glm::dvec2 v[3] = {a, b, c};
