@@ -1,0 +1,47 @@
+#include <cstdlib>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "io/gltf.h"
+#include "io/image.h"
+#include "io/mesh_io.h"
+#include "support/procedural.h"
+#include "support/test_data.h"
+
+TEST(Pipeline, HighPolySphereBecomesAGltfAssetWithMaps) {
+    auto dir = nm::test::scratchDir();
+    nm::writeMesh(dir / "high.ply", nm::test::uvSphere(64, 32, false));
+    const std::string command = std::string(NMKIT_BIN_DIR) + "/nmkit pipeline " + (dir / "high.ply").string() +
+                                " -o " + (dir / "ball.gltf").string() +
+                                " --triangles 300 --size 128 --padding 2 --occlusion 8 --bent --json > " +
+                                (dir / "timings.json").string();
+    ASSERT_EQ(std::system(command.c_str()), 0);
+    nm::GltfMaterialMaps maps;
+    const nm::Mesh asset = nm::readGltf(dir / "ball.gltf", &maps);
+    EXPECT_LE(asset.triangleCount(), 300u);
+    EXPECT_TRUE(asset.hasUvs());
+    EXPECT_TRUE(asset.hasTangentFrames()) << "the export carries MikkTSpace tangents";
+    ASSERT_TRUE(maps.normalTexture && maps.occlusionTexture);
+    EXPECT_EQ(*maps.normalTexture, "ball_normal.png");
+    EXPECT_EQ(*maps.occlusionTexture, "ball_occlusion.png");
+    const nm::Image normal = nm::readImage(dir / *maps.normalTexture);
+    EXPECT_EQ(normal.width, 128);
+    EXPECT_EQ(nm::readImage(dir / *maps.occlusionTexture).width, 128);
+    EXPECT_TRUE(std::filesystem::exists(dir / "ball_bent.png"));
+    // A sphere baked onto its own simplification: tangent-space normals stay close to +Z, so the
+    // mean blue channel of the covered texels is near 1.
+    double blue = 0.0;
+    int covered = 0;
+    for (int y = 0; y < normal.height; ++y)
+        for (int x = 0; x < normal.width; ++x) {
+            const float* p = normal.at(x, y);
+            blue += p[2];
+            ++covered;
+        }
+    EXPECT_GT(blue / covered, 0.95);
+    std::ifstream timings(dir / "timings.json");
+    const std::string json{std::istreambuf_iterator<char>(timings), {}};
+    for (const char* stage : {"\"simplify\"", "\"unwrap\"", "\"bake\"", "\"export\"", "\"total\""})
+        EXPECT_NE(json.find(stage), std::string::npos) << json;
+}
