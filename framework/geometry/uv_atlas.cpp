@@ -1055,6 +1055,12 @@ UnwrapResult unwrap(const Mesh& mesh, const UnwrapOptions& options) {
             hi = mid;
         }
     }
+    // Greedy packing is not monotonic in the scale: a slightly larger fill can still fit.
+    for (double step : {0.01, 0.02, 0.03})
+        if (packAt(lo + step)) {
+            lo += step;
+            placements = trial;
+        }
 
     // One output vertex per (chart, input vertex); triangles keep their order.
     UnwrapResult result;
