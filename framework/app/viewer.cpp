@@ -247,6 +247,10 @@ struct Viewer::Impl {
         const float a = static_cast<float>(options.width) / static_cast<float>(options.height);
         home = options.tight ? render::Camera::fit(scene.mesh, a, scene.yawDeg, scene.pitchDeg)
                              : render::Camera::framing(scene.mesh, a, scene.yawDeg, scene.pitchDeg);
+        if (options.startZoom != 1.0f) {
+            home.distance *= options.startZoom;
+            home.nearPlane = home.distance * 0.01f;
+        }
         camera = home;
     }
 

@@ -40,6 +40,7 @@ struct ViewerOptions {
     bool noVsync = false;      // present without waiting for vertical sync
     bool noOverlay = false;    // hide the text overlay
     bool tight = false;        // frame like `nmkit render` (no orbit-safe margin)
+    float startZoom = 1.0f;    // the first view's camera distance, relative to the framing distance
     bool split = false;        // start in split screen
     std::string splitLeft = "gouraud";  // effect of the split screen's left half
     std::string splitRight;             // right half (default: the chosen effect, or the best normal-mapped one)
