@@ -254,21 +254,35 @@ struct Viewer::Impl {
         camera = home;
     }
 
+    // Parsed once per effect (the split screen switches effects every frame).
+    mutable std::map<std::string, render::EffectDescription> descriptions;
+    mutable std::map<std::string, std::string> missing;  // missingFor() answers; cleared when the scene changes
+    const render::EffectDescription& description(const std::string& name) const {
+        auto it = descriptions.find(name);
+        if (it == descriptions.end()) it = descriptions.emplace(name, render::loadEffect(effectsDir, name)).first;
+        return it->second;
+    }
+
     // Why `name` cannot be shown now (empty = it can).
     std::string missingFor(const std::string& name) const {
+        auto it = missing.find(name);
+        if (it == missing.end()) it = missing.emplace(name, findMissing(name)).first;
+        return it->second;
+    }
+    std::string findMissing(const std::string& name) const {
         const auto available = render::availableEffects(effectsDir);
         if (std::find(available.begin(), available.end(), name) == available.end()) {
             std::string list;
             for (const auto& e : available) list += (list.empty() ? "" : ", ") + e;
             return fmt::format("effect '{}' is not available yet (effects/ has {})", name, list);
         }
-        const auto description = render::loadEffect(effectsDir, name);
-        const auto variant = description.resolveFeatures();
-        std::string missing;
-        for (const auto& t : description.texturesFor(variant))
-            if (!scene.maps.count(t.role)) missing += (missing.empty() ? "" : ", ") + t.role;
-        if (!missing.empty()) return fmt::format("effect '{}' needs the {} map, which this scene lacks", name, missing);
-        for (auto a : description.attributesFor(variant))
+        const auto& desc = description(name);
+        const auto variant = desc.resolveFeatures();
+        std::string lacking;
+        for (const auto& t : desc.texturesFor(variant))
+            if (!scene.maps.count(t.role)) lacking += (lacking.empty() ? "" : ", ") + t.role;
+        if (!lacking.empty()) return fmt::format("effect '{}' needs the {} map, which this scene lacks", name, lacking);
+        for (auto a : desc.attributesFor(variant))
             if (a == render::Attribute::Uv && !scene.mesh.hasUvs())
                 return fmt::format("effect '{}' needs uvs, which this mesh lacks", name);
         return {};
@@ -276,8 +290,8 @@ struct Viewer::Impl {
 
     // Tangent frames are made the first time a variant reads them (it may split vertices).
     void ensureAttributesFor(const std::string& name, const std::set<std::string>* variant) {
-        const auto description = render::loadEffect(effectsDir, name);
-        for (auto a : description.attributesFor(description.resolveFeatures(variant)))
+        const auto& desc = description(name);
+        for (auto a : desc.attributesFor(desc.resolveFeatures(variant)))
             if ((a == render::Attribute::Tangent || a == render::Attribute::Binormal) && !scene.mesh.hasTangentFrames() &&
                 scene.mesh.hasUvs()) {
                 computeTangentFrames(scene.mesh);
@@ -318,12 +332,11 @@ struct Viewer::Impl {
         return "gouraud";
     }
 
-    std::string bestEffect() {
-        for (auto it = effectSlots().rbegin(); it != effectSlots().rend(); ++it)
-            if (!it->effect.empty() && (it->effect == "object-space" || it->effect == "gouraud" ||
-                                        it->effect.rfind("tangent-space", 0) == 0) &&
-                missingFor(it->effect).empty())
-                return it->effect;
+    // As render::Scene::defaultEffect(): object space with an object-space map, else tangent space
+    // with a tangent-space map, else Gouraud.
+    std::string bestEffect() const {
+        for (const char* name : {"object-space", "tangent-space"})
+            if (missingFor(name).empty()) return name;
         return "gouraud";
     }
 
@@ -394,9 +407,8 @@ struct Viewer::Impl {
                 break;
             case 'C': {
                 // The feature of the current effect that moves the light into tangent space.
-                const auto description = render::loadEffect(effectsDir, effect);
                 const render::EffectDescription::Feature* toggle = nullptr;
-                for (const auto& f : description.features)
+                for (const auto& f : description(effect).features)
                     if (f.name.find("light") != std::string::npos || f.name.find("tangent") != std::string::npos) toggle = &f;
                 if (!toggle) {
                     say(fmt::format("{}: effect {} has no light-to-tangent-space switch", prefix, effect));
@@ -455,8 +467,8 @@ struct Viewer::Impl {
 
     bool showMapFor(const std::string& name) {
         std::string role;
-        const auto description = render::loadEffect(effectsDir, name);
-        for (const auto& t : description.texturesFor(features.empty() ? description.resolveFeatures() : features))
+        const auto& effectUsed = description(name);
+        for (const auto& t : effectUsed.texturesFor(features.empty() ? effectUsed.resolveFeatures() : features))
             if (scene.maps.count(t.role)) {
                 role = t.role;
                 break;
@@ -470,6 +482,7 @@ struct Viewer::Impl {
 
     void onDrop(const std::vector<std::string>& paths) {
         for (const auto& text : paths) {
+            missing.clear();
             try {
                 auto [role, path] = parseMapArgument(text);
                 if (isImagePath(path)) {
