@@ -36,6 +36,9 @@ using Window = gl::Window;
 const glm::vec3 kBackgrounds[] = {render::Lighting{}.background, {0.0f, 0.0f, 0.0f}, {1.0f, 1.0f, 1.0f},
                                   {0.5f, 0.5f, 0.5f}};
 
+// The tangent-space effects' feature for a per-pixel frame (effects/README.md).
+constexpr const char* kPerPixelFrame = "PER_PIXEL_TBN";
+
 enum class Display { Lit, MapView, VertexLit };
 const char* displayName(Display d) {
     switch (d) {
@@ -406,21 +409,21 @@ struct Viewer::Impl {
                 say(fmt::format("{}: tangents and binormals {}", prefix, onOff(tangents)));
                 break;
             case 'C': {
-                // The feature of the current effect that moves the light into tangent space.
-                const render::EffectDescription::Feature* toggle = nullptr;
-                for (const auto& f : description(effect).features)
-                    if (f.name.find("light") != std::string::npos || f.name.find("tangent") != std::string::npos) toggle = &f;
-                if (!toggle) {
+                // Tangent-space effects either move the light into tangent space per vertex (the
+                // article) or, with PER_PIXEL_TBN, bring the map's normal out per pixel instead.
+                const auto& declared = description(effect).features;
+                if (std::none_of(declared.begin(), declared.end(), [](const auto& f) { return f.name == kPerPixelFrame; })) {
                     say(fmt::format("{}: effect {} has no light-to-tangent-space switch", prefix, effect));
                     break;
                 }
                 std::set<std::string> next = features;
-                const bool on = !next.count(toggle->name);
-                if (on) next.insert(toggle->name);
-                else next.erase(toggle->name);
+                const bool perVertex = next.count(kPerPixelFrame) > 0;
+                if (perVertex) next.erase(kPerPixelFrame);
+                else next.insert(kPerPixelFrame);
                 useEffect(effect, &next);
                 features = renderer->features();
-                say(fmt::format("{}: {} {}", prefix, toggle->name, onOff(on)));
+                say(fmt::format("{}: light to tangent space {} ({} {})", prefix, perVertex ? "per vertex" : "off, per-pixel frame",
+                                kPerPixelFrame, onOff(!perVertex)));
                 break;
             }
             case Window::KeyLeft: moveLight(-10, 0); say(prefix + ": light left"); break;
