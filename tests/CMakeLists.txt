@@ -10,3 +10,13 @@ target_compile_definitions(nmkit_tests PRIVATE
   NMKIT_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
   NMKIT_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 gtest_discover_tests(nmkit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Each demo: headless and in a window under Xvfb (tests/demo_smoke.sh).
+file(GLOB NMKIT_DEMO_DIRS LIST_DIRECTORIES true ${CMAKE_SOURCE_DIR}/demos/*)
+foreach(dir ${NMKIT_DEMO_DIRS})
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/main.cpp)
+    get_filename_component(name ${dir} NAME)
+    add_test(NAME demo-${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_smoke.sh $<TARGET_FILE:demo-${name}>)
+    set_tests_properties(demo-${name} PROPERTIES TIMEOUT 240)
+  endif()
+endforeach()

@@ -1,6 +1,7 @@
 // framework/app: the bitmap font, key names, overlay line sets, the viewer offscreen (scripted keys,
 // split screen, map view, equality with the renderer) and in a window under Xvfb (xdotool keys,
-// screenshots against `nmkit render`, quitting), and every demo.
+// screenshots against `nmkit render`, quitting), and every demo headless (tests/demo_smoke.sh
+// runs each demo in a window).
 #include <cstdlib>
 #include <fstream>
 #include <regex>
@@ -435,25 +436,7 @@ TEST(ViewerWindow, MouseOrbitsPansAndZoomsAndResetRestoresTheView) {
     EXPECT_EQ(differingPixels(shots[5], shots[0]), 0);  // r: back to the first view
 }
 
-TEST(DemoWindow, EveryDemoStartsRendersAndQuitsOnQ) {
-    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
-    int demos = 0;
-    for (const auto& entry : std::filesystem::directory_iterator(NMKIT_BIN_DIR)) {
-        const std::string name = entry.path().filename().string();
-        if (name.rfind("demo-", 0) != 0) continue;
-        ++demos;
-        const Session s = runSession("nmkit demo", "p q",
-                                     fmt::format("'{}' --size {}x{} --samples 1", entry.path().string(), kWidth, kHeight));
-        EXPECT_EQ(s.status, 0) << name << "\n" << s.log;
-        EXPECT_NE(s.log.find("first frame after"), std::string::npos) << name << "\n" << s.log;
-        const auto shot = s.dir / "nmkit-view-001.png";
-        ASSERT_TRUE(std::filesystem::exists(shot)) << name << "\n" << s.log;
-        const nm::Image image = nm::readImage(shot);
-        EXPECT_EQ(image.width, kWidth);
-        EXPECT_GT(coverage(image), 0.1) << name;
-    }
-    EXPECT_GE(demos, 1) << "no demo-* programs in " << NMKIT_BIN_DIR;
-}
+// Each demo in a window under Xvfb: tests/demo_smoke.sh, one ctest entry per demo.
 
 TEST(DemoOffscreen, EveryDemoRendersHeadless) {
     int demos = 0;
