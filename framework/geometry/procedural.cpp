@@ -63,7 +63,68 @@ dvec3 detailedNormal(double u, double v) {
     return len > 0.0 ? n / len : tubeNormal(u, v);
 }
 
+// Analytic frame of the smooth torus: dP/du runs around the ring, dP/dv around the tube.
+glm::dmat3 tangentFrame(double u, double v) {
+    const double theta = 2.0 * std::numbers::pi * u, phi = 2.0 * std::numbers::pi * v;
+    const dvec3 t(-std::sin(theta), std::cos(theta), 0.0);
+    const dvec3 n = tubeNormal(u, v);
+    const dvec3 b(-std::sin(phi) * std::cos(theta), -std::sin(phi) * std::sin(theta), std::cos(phi));
+    return glm::dmat3(t, b, n);
+}
+
+dvec3 toTangent(const glm::dmat3& frame, const dvec3& n) { return glm::transpose(frame) * n; }
+
+// How open the surface is to the sky, from the groove depth and the ring's own far side.
+double occlusion(double u, double v) {
+    const double grooveOpen = 0.6 + 0.4 * (height(u, v) / kGrooveDepth > 1.0 ? 1.0 : height(u, v) / kGrooveDepth);
+    const double phi = 2.0 * std::numbers::pi * v;
+    const double inner = std::max(0.0, -std::cos(phi));  // 1 on the tube's side facing the centre
+    return std::clamp(grooveOpen * (1.0 - 0.45 * inner * inner), 0.0, 1.0);
+}
+
+dvec3 bentNormal(double u, double v) {
+    const dvec3 n = detailedNormal(u, v);
+    const double phi = 2.0 * std::numbers::pi * v;
+    const double inner = std::max(0.0, -std::cos(phi));
+    // Out of the hole: towards +Z on the upper half of the tube, -Z on the lower.
+    const dvec3 away(0.0, 0.0, std::sin(phi) >= 0.0 ? 1.0 : -1.0);
+    // Near tile edges the groove walls block the side the normal leans to: lean back towards the tube normal.
+    const double grooveBlock = 1.0 - std::min(1.0, height(u, v) / kGrooveDepth);
+    return glm::normalize(n + 0.8 * inner * away + 0.5 * grooveBlock * tubeNormal(u, v));
+}
+
+void encodeInto(float* texel, const dvec3& n) {
+    for (int c = 0; c < 3; ++c) texel[c] = static_cast<float>(n[c] * 0.5 + 0.5);
+}
+
 }  // namespace
+
+float embossedRingOcclusion(double u, double v) { return static_cast<float>(occlusion(u, v)); }
+glm::vec3 embossedRingBentNormalTangent(double u, double v) {
+    return glm::vec3(toTangent(tangentFrame(u, v), bentNormal(u, v)));
+}
+glm::mat3 embossedRingTangentFrame(double u, double v) { return glm::mat3(tangentFrame(u, v)); }
+
+Image makeDetailNormalMap(int size) {
+    Image map(size, size, 3);
+    constexpr int kDimples = 6;
+    constexpr double kDepth = 0.05;  // in tile units: shallow, a detail not a shape
+    auto heightAt = [&](double s, double t) {
+        const double a = s * kDimples, b = t * kDimples;
+        const double fa = a - std::floor(a) - 0.5, fb = b - std::floor(b) - 0.5;
+        const double r2 = (fa * fa + fb * fb) / 0.25;
+        return r2 < 1.0 ? -kDepth / kDimples * (1.0 - r2) * (1.0 - r2) : 0.0;
+    };
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+            const double s = (x + 0.5) / size, t = 1.0 - (y + 0.5) / size;
+            constexpr double e = 1e-5;
+            const double dhds = (heightAt(s + e, t) - heightAt(s - e, t)) / (2 * e);
+            const double dhdt = (heightAt(s, t + e) - heightAt(s, t - e)) / (2 * e);
+            encodeInto(map.at(x, y), glm::normalize(dvec3(-dhds, -dhdt, 1.0)));
+        }
+    return map;
+}
 
 glm::vec3 embossedRingPosition(double u, double v) { return glm::vec3(detailedPosition(u, v)); }
 glm::vec3 embossedRingNormal(double u, double v) { return glm::vec3(detailedNormal(u, v)); }
@@ -90,15 +151,21 @@ EmbossedRing makeEmbossedRing(const EmbossedRingOptions& options) {
         }
     }
 
-    Image& map = ring.objectNormalMap;
-    map = Image(options.mapWidth, options.mapHeight, 3);
-    tbb::parallel_for(0, map.height, [&](int y) {
-        const double v = 1.0 - (y + 0.5) / map.height;
-        for (int x = 0; x < map.width; ++x) {
-            const double u = (x + 0.5) / map.width;
+    const int w = options.mapWidth, h = options.mapHeight;
+    ring.objectNormalMap = Image(w, h, 3);
+    ring.tangentNormalMap = Image(w, h, 3);
+    ring.occlusionMap = Image(w, h, 1);
+    ring.bentNormalMap = Image(w, h, 3);
+    tbb::parallel_for(0, h, [&](int y) {
+        const double v = 1.0 - (y + 0.5) / h;
+        for (int x = 0; x < w; ++x) {
+            const double u = (x + 0.5) / w;
             const dvec3 n = detailedNormal(u, v);
-            float* texel = map.at(x, y);
-            for (int c = 0; c < 3; ++c) texel[c] = static_cast<float>(n[c] * 0.5 + 0.5);
+            const glm::dmat3 frame = tangentFrame(u, v);
+            encodeInto(ring.objectNormalMap.at(x, y), n);
+            encodeInto(ring.tangentNormalMap.at(x, y), toTangent(frame, n));
+            encodeInto(ring.bentNormalMap.at(x, y), toTangent(frame, bentNormal(u, v)));
+            ring.occlusionMap.at(x, y)[0] = static_cast<float>(occlusion(u, v));
         }
     });
     return ring;

@@ -7,9 +7,20 @@
 
 namespace nm::procedural {
 
+// Every map has texel centres at uv = ((x+.5)/W, 1-(y+.5)/H). Tangent space is the smooth torus's
+// analytic frame: T = normalize(dP/du), B = normalize(dP/dv), N = the tube normal (T, B, N is
+// right-handed), which is what computeTangentFrames gives the low-poly mesh up to faceting.
 struct EmbossedRing {
     Mesh mesh;               // positions, normals and uvs of the smooth low-poly torus
-    Image objectNormalMap;   // RGB, n * 0.5 + 0.5, texel centres at uv = ((x+.5)/W, 1-(y+.5)/H)
+    Image objectNormalMap;   // RGB, n * 0.5 + 0.5 (object space)
+    Image tangentNormalMap;  // RGB, the same normals in tangent space, n * 0.5 + 0.5
+    // One channel (glTF-style R). An analytic stand-in for baked ambient occlusion, not a ray-traced
+    // one: grooves are darker by their depth, and the inner side of the tube, which faces the ring's
+    // far side across the hole, loses up to 45%.
+    Image occlusionMap;
+    // RGB, tangent space, encoded like normals: the detailed normal tilted towards the unoccluded
+    // direction (towards +-Z, out of the hole, on the inner side; out of the groove near tile edges).
+    Image bentNormalMap;
 };
 
 struct EmbossedRingOptions {
@@ -21,6 +32,15 @@ struct EmbossedRingOptions {
 
 // Torus in the XY plane (facing +Z), major radius 1, tube radius 0.4.
 EmbossedRing makeEmbossedRing(const EmbossedRingOptions& options = {});
+
+// A tileable tangent-space detail map (hammered dimples, 6x6 per tile), RGB, n * 0.5 + 0.5.
+Image makeDetailNormalMap(int size = 256);
+
+// The analytic occlusion and tangent-space bent normal at (u, v), as the maps store them.
+float embossedRingOcclusion(double u, double v);
+glm::vec3 embossedRingBentNormalTangent(double u, double v);
+// The analytic tangent frame (T, B, N) at (u, v) (columns).
+glm::mat3 embossedRingTangentFrame(double u, double v);
 
 // The detailed surface the map encodes, at (u, v): position and unit outward normal.
 glm::vec3 embossedRingPosition(double u, double v);

@@ -38,6 +38,8 @@
     X(PFNGLDELETEPROGRAMPROC, DeleteProgram, glDeleteProgram)                        \
     X(PFNGLUSEPROGRAMPROC, UseProgram, glUseProgram)                                 \
     X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation, glGetUniformLocation)         \
+    X(PFNGLGETACTIVEATTRIBPROC, GetActiveAttrib, glGetActiveAttrib)                  \
+    X(PFNGLGETACTIVEUNIFORMPROC, GetActiveUniform, glGetActiveUniform)               \
     X(PFNGLUNIFORM1IPROC, Uniform1i, glUniform1i)                                    \
     X(PFNGLUNIFORM1FVPROC, Uniform1fv, glUniform1fv)                                 \
     X(PFNGLUNIFORM2FVPROC, Uniform2fv, glUniform2fv)                                 \

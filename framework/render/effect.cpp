@@ -40,8 +40,13 @@ std::string readText(const std::filesystem::path& file) {
     return text.str();
 }
 
+constexpr const char* kSemanticNames[kSemanticCount] = {"world-view-projection", "light-direction", "eye-position",
+                                                       "normal-to-world", "sh-irradiance"};
+
 bool active(const std::string& condition, const std::set<std::string>& features) {
-    return condition.empty() || features.count(condition) > 0;
+    if (condition.empty()) return true;
+    if (condition[0] == '!') return features.count(condition.substr(1)) == 0;
+    return features.count(condition) > 0;
 }
 
 }  // namespace
@@ -49,6 +54,7 @@ bool active(const std::string& condition, const std::set<std::string>& features)
 int attributeLocation(Attribute a) { return static_cast<int>(a); }
 const char* attributeGlslName(Attribute a) { return kAttributes[static_cast<int>(a)].glsl; }
 const char* attributeName(Attribute a) { return kAttributes[static_cast<int>(a)].name; }
+const char* semanticName(Semantic s) { return kSemanticNames[static_cast<int>(s)]; }
 
 EffectDescription parseEffect(const std::filesystem::path& file) {
     std::ifstream in(file);
@@ -72,7 +78,7 @@ EffectDescription parseEffect(const std::filesystem::path& file) {
         std::string condition;
         if (words.size() >= 3 && words[words.size() - 2] == "if" && key != "summary") {
             condition = words.back();
-            if (!knownFeature(condition))
+            if (!knownFeature(condition[0] == '!' ? condition.substr(1) : condition))
                 failAtLine(file, lineNo, fmt::format("'if {}': no such feature declared above", condition));
             words.resize(words.size() - 2);
         }
@@ -110,11 +116,26 @@ EffectDescription parseEffect(const std::filesystem::path& file) {
             source.line = lineNo;
             effect.stages.push_back(std::move(source));
         } else if (key == "feature") {
-            expectArgs(2, "feature NAME on|off");
+            if (!condition.empty()) failAtLine(file, lineNo, "a feature cannot be conditional ('if' on a feature line)");
+            if (words.size() != 3 && (words.size() < 5 || words[3] != "when"))
+                failAtLine(file, lineNo, "expected 'feature NAME on|off [when ROLE...]'");
             if (words[2] != "on" && words[2] != "off") failAtLine(file, lineNo, "expected 'on' or 'off'");
             if (!std::regex_match(words[1], std::regex("[A-Z_][A-Z0-9_]*")))
                 failAtLine(file, lineNo, "feature names are upper-case identifiers (they become #defines)");
-            effect.features.push_back({words[1], words[2] == "on"});
+            if (knownFeature(words[1])) failAtLine(file, lineNo, fmt::format("feature '{}' declared twice", words[1]));
+            effect.features.push_back({words[1], words[2] == "on", {words.begin() + std::min<std::size_t>(words.size(), 4), words.end()}});
+        } else if (key == "needs") {
+            if (words.size() < 2) failAtLine(file, lineNo, "expected 'needs ROLE [ROLE...]'");
+            effect.needs.emplace_back(words.begin() + 1, words.end());
+        } else if (key == "bind") {
+            expectArgs(2, "bind UNIFORM SEMANTIC [if FEATURE]");
+            const auto* it = std::find(std::begin(kSemanticNames), std::end(kSemanticNames), words[2]);
+            if (it == std::end(kSemanticNames))
+                failAtLine(file, lineNo,
+                           fmt::format("unknown semantic '{}' (expected {})", words[2],
+                                       fmt::join(std::begin(kSemanticNames), std::end(kSemanticNames), ", ")));
+            effect.bindings.push_back(
+                {words[1], static_cast<Semantic>(it - std::begin(kSemanticNames)), condition});
         } else if (key == "attribute") {
             expectArgs(1, "attribute position|normal|uv|tangent|binormal [if FEATURE]");
             auto it = std::find_if(std::begin(kAttributes), std::end(kAttributes),
@@ -150,7 +171,7 @@ EffectDescription parseEffect(const std::filesystem::path& file) {
         } else {
             failAtLine(file, lineNo,
                        fmt::format("unknown keyword '{}' (expected effect, summary, glsl, stage, feature, attribute, "
-                                   "texture or parameter)",
+                                   "texture, parameter, bind or needs)",
                                    key));
         }
     }
@@ -199,6 +220,30 @@ std::vector<EffectDescription::Parameter> EffectDescription::parametersFor(const
     std::vector<Parameter> result;
     for (const Parameter& p : parameters)
         if (active(p.condition, on)) result.push_back(p);
+    return result;
+}
+
+std::vector<EffectDescription::Binding> EffectDescription::bindingsFor(const std::set<std::string>& on) const {
+    std::vector<Binding> result;
+    for (const Binding& b : bindings)
+        if (active(b.condition, on)) result.push_back(b);
+    const std::pair<const char*, Semantic> historical[] = {{"uModelViewProjection", Semantic::WorldViewProjection},
+                                                           {"uLightDirObject", Semantic::LightDirection},
+                                                           {"uEyePosObject", Semantic::EyePosition}};
+    for (const auto& [uniform, semantic] : historical)
+        if (std::none_of(result.begin(), result.end(), [&](const Binding& b) { return b.semantic == semantic; }))
+            result.push_back({uniform, semantic, ""});
+    return result;
+}
+
+std::set<std::string> EffectDescription::featuresForMaterial(const std::set<std::string>& roles) const {
+    std::set<std::string> result;
+    for (const Feature& f : features) {
+        const bool on = f.whenRoles.empty()
+                            ? f.enabledByDefault
+                            : std::all_of(f.whenRoles.begin(), f.whenRoles.end(), [&](const auto& r) { return roles.count(r) > 0; });
+        if (on) result.insert(f.name);
+    }
     return result;
 }
 

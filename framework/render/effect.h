@@ -8,11 +8,17 @@
 //   summary TEXT...
 //   glsl 330                                  GLSL version of the prelude (default 330)
 //   stage vertex|fragment FILE [FILE...]      sources concatenated in order (shared code first)
-//   feature NAME on|off                       a #define the variant may switch (default given)
+//   feature NAME on|off [when ROLE...]         a #define the variant may switch (default given); with
+//                                             'when', a material turns it on exactly when it has every
+//                                             listed map role (featuresForMaterial)
 //   attribute position|normal|uv|tangent|binormal [if FEATURE]
 //   texture UNIFORM ROLE [if FEATURE]         ROLE: which material image feeds the sampler, e.g. normal-map
 //   parameter UNIFORM float|vec2|vec3|vec4 DEFAULT... [if FEATURE]
-// A later pass/technique layer extends this with more keywords; unknown keywords are errors.
+//   bind UNIFORM SEMANTIC [if FEATURE]        the renderer supplies UNIFORM from SEMANTIC (see Semantic)
+//   needs ROLE [ROLE...]                      the material must have at least one of these roles
+// 'if FEATURE' may be 'if !FEATURE' (only while FEATURE is off).
+// Without bind lines the renderer still binds the historical names uModelViewProjection,
+// uLightDirObject and uEyePosObject to their semantics. Unknown keywords are errors.
 #include <filesystem>
 #include <map>
 #include <set>
@@ -30,6 +36,17 @@ const char* attributeName(Attribute a);  // as written in .effect files
 
 enum class Stage { Vertex, Fragment };
 
+// Values the renderer computes per frame; the name is what a 'bind' line writes.
+enum class Semantic {
+    WorldViewProjection,  // world-view-projection     mat4  object -> clip
+    LightDirection,       // light-direction           vec3  unit, towards the light, object space
+    EyePosition,          // eye-position              vec3  camera position, object space
+    NormalToWorld,        // normal-to-world           mat3  object-space normals -> world (inverse transpose of the model)
+    ShIrradiance,         // sh-irradiance             vec3[9]  environment irradiance SH (render/sh_irradiance.h)
+};
+inline constexpr int kSemanticCount = 5;
+const char* semanticName(Semantic s);
+
 struct EffectDescription {
     struct Source {
         Stage stage;
@@ -39,6 +56,12 @@ struct EffectDescription {
     struct Feature {
         std::string name;
         bool enabledByDefault;
+        std::vector<std::string> whenRoles;  // empty: not driven by the material
+    };
+    struct Binding {
+        std::string uniform;
+        Semantic semantic;
+        std::string condition;
     };
     struct AttributeUse {
         Attribute attribute;
@@ -63,6 +86,8 @@ struct EffectDescription {
     std::vector<AttributeUse> attributes;
     std::vector<TextureUse> textures;
     std::vector<Parameter> parameters;
+    std::vector<Binding> bindings;
+    std::vector<std::vector<std::string>> needs;  // each: one of these roles
 
     // The features on by default, or those in `requested` (throws naming unknown features).
     std::set<std::string> resolveFeatures(const std::set<std::string>* requested = nullptr) const;
@@ -70,6 +95,11 @@ struct EffectDescription {
     std::vector<Attribute> attributesFor(const std::set<std::string>& features) const;
     std::vector<TextureUse> texturesFor(const std::set<std::string>& features) const;
     std::vector<Parameter> parametersFor(const std::set<std::string>& features) const;
+    // Declared bindings, plus the historical uniform names for semantics no active bind line names.
+    std::vector<Binding> bindingsFor(const std::set<std::string>& features) const;
+    // The variant a material needs: features with 'when' are on exactly when the material has all
+    // their roles; the others keep their defaults.
+    std::set<std::string> featuresForMaterial(const std::set<std::string>& materialRoles) const;
 };
 
 // Parses an .effect file; errors name file and line.

@@ -26,7 +26,8 @@ struct Program {
     std::vector<Attribute> attributes;
     std::vector<EffectDescription::TextureUse> textures;
     std::vector<EffectDescription::Parameter> parameters;
-    GLint uModelViewProjection = -1, uLightDirObject = -1, uEyePosObject = -1;
+    std::vector<EffectDescription::Binding> bindings;
+    std::vector<GLint> bindingLocations;  // parallel to bindings
     std::vector<GLint> parameterLocations;  // parallel to parameters
     std::vector<GLint> textureLocations;    // parallel to textures
 
@@ -91,9 +92,9 @@ std::unique_ptr<Program> buildProgram(const gl::Functions& gl, const EffectDescr
         log.resize(std::strlen(log.c_str()));
         fail(effect.file, fmt::format("effect '{}' does not link:\n{}", effect.name, log));
     }
-    program->uModelViewProjection = gl.GetUniformLocation(program->id, "uModelViewProjection");
-    program->uLightDirObject = gl.GetUniformLocation(program->id, "uLightDirObject");
-    program->uEyePosObject = gl.GetUniformLocation(program->id, "uEyePosObject");
+    program->bindings = effect.bindingsFor(features);
+    for (const auto& b : program->bindings)
+        program->bindingLocations.push_back(gl.GetUniformLocation(program->id, b.uniform.c_str()));
     // A declared parameter the shaders do not use (or the compiler dropped) simply has location -1.
     for (const auto& p : program->parameters)
         program->parameterLocations.push_back(gl.GetUniformLocation(program->id, p.uniform.c_str()));
@@ -117,6 +118,8 @@ struct Renderer::Impl {
     bool vertexArrayDirty = true;
 
     std::map<std::string, GLuint> textures;  // role -> texture
+    std::map<std::string, int> textureChannels;
+    ShIrradiance environment = proceduralSkyIrradiance();
     std::map<std::string, std::unique_ptr<Program>> programs;  // variant key -> program
     Program* current = nullptr;
     std::map<std::string, std::vector<float>> overrides;
@@ -260,6 +263,7 @@ void Renderer::setTexture(const std::string& role, const Image& image) {
             else shorts[y * rowValues + i] = static_cast<unsigned short>(quantize(src[i], PixelFormat::UInt16));
         }
     }
+    impl_->textureChannels[role] = c;
     GLuint& texture = impl_->textures[role];
     if (!texture) gl.GenTextures(1, &texture);
     gl.ActiveTexture(GL_TEXTURE0);
@@ -296,6 +300,64 @@ void Renderer::setEffect(const std::string& name, const std::set<std::string>* r
     impl_->current = slot.get();
 }
 
+void Renderer::setEffectForMaterial(const std::string& name) {
+    const auto features = loadEffect(impl_->effectsDir, name).featuresForMaterial(materialRoles());
+    setEffect(name, &features);
+}
+
+std::set<std::string> Renderer::materialRoles() const {
+    std::set<std::string> roles;
+    for (const auto& [role, channels] : impl_->textureChannels) {
+        roles.insert(role);
+        if (channels == 4) roles.insert(role + "-alpha");
+    }
+    return roles;
+}
+
+void Renderer::setEnvironment(const ShIrradiance& irradiance) { impl_->environment = irradiance; }
+
+namespace {
+std::vector<std::string> activeNames(const gl::Functions& gl, GLuint program, bool attributes) {
+    GLint count = 0;
+    gl.GetProgramiv(program, attributes ? GL_ACTIVE_ATTRIBUTES : GL_ACTIVE_UNIFORMS, &count);
+    std::vector<std::string> names;
+    for (GLint i = 0; i < count; ++i) {
+        char name[256];
+        GLsizei length = 0;
+        GLint size = 0;
+        GLenum type = 0;
+        if (attributes) gl.GetActiveAttrib(program, static_cast<GLuint>(i), sizeof name, &length, &size, &type, name);
+        else gl.GetActiveUniform(program, static_cast<GLuint>(i), sizeof name, &length, &size, &type, name);
+        std::string n(name, static_cast<std::size_t>(length));
+        if (auto bracket = n.find('['); bracket != std::string::npos) n.erase(bracket);  // "uSh[0]" -> "uSh"
+        names.push_back(n);
+    }
+    std::sort(names.begin(), names.end());
+    return names;
+}
+}  // namespace
+
+std::vector<std::string> Renderer::activeAttributes() const {
+    if (!impl_->current) throw Error("renderer: no effect set");
+    impl_->context.makeCurrent();
+    return activeNames(impl_->gl, impl_->current->id, true);
+}
+
+std::vector<std::string> Renderer::activeUniforms() const {
+    if (!impl_->current) throw Error("renderer: no effect set");
+    impl_->context.makeCurrent();
+    return activeNames(impl_->gl, impl_->current->id, false);
+}
+
+std::vector<Attribute> Renderer::uploadedAttributes() const {
+    std::vector<Attribute> result;
+    for (int i = 0; i < kAttributeCount; ++i)
+        if (impl_->vertexBuffers[static_cast<std::size_t>(i)]) result.push_back(static_cast<Attribute>(i));
+    return result;
+}
+
+std::size_t Renderer::compiledVariantCount() const { return impl_->programs.size(); }
+
 void Renderer::setParameter(const std::string& uniform, std::vector<float> value) {
     impl_->overrides[uniform] = std::move(value);
 }
@@ -321,6 +383,11 @@ void Renderer::checkInputs() const {
     for (const auto& t : p->textures)
         if (!impl_->textures.count(t.role))
             throw Error(fmt::format("effect '{}' needs a '{}' texture, and none was given", p->effect.name, t.role));
+    const auto roles = materialRoles();
+    for (const auto& anyOf : p->effect.needs)
+        if (std::none_of(anyOf.begin(), anyOf.end(), [&](const auto& r) { return roles.count(r) > 0; }))
+            throw Error(fmt::format("effect '{}' needs {}{}, and none was given", p->effect.name,
+                                    anyOf.size() > 1 ? "one of " : "a ", fmt::join(anyOf, " or ")));
     for (const auto& [uniform, value] : impl_->overrides) {
         auto it = std::find_if(p->parameters.begin(), p->parameters.end(),
                                [&](const auto& q) { return q.uniform == uniform; });
@@ -351,14 +418,23 @@ void Renderer::render(const Camera& camera, const Lighting& lighting) {
     const float aspect = static_cast<float>(w) / static_cast<float>(std::max(h, 1));
     const glm::mat4 view = camera.view();
     const glm::mat4 mvp = camera.projection(aspect) * view * model_;
-    if (p.uModelViewProjection >= 0) gl.UniformMatrix4fv(p.uModelViewProjection, 1, GL_FALSE, glm::value_ptr(mvp));
     // Lights go into object space once per frame: camera space -> world -> object (inverse model).
     const glm::mat4 inverseModel = glm::inverse(model_);
     const glm::vec3 toLightWorld = glm::transpose(glm::mat3(view)) * glm::normalize(lighting.toLightView);
     const glm::vec3 toLightObject = glm::normalize(glm::mat3(inverseModel) * toLightWorld);
     const glm::vec3 eyeObject = glm::vec3(inverseModel * glm::vec4(camera.position(), 1.0f));
-    if (p.uLightDirObject >= 0) gl.Uniform3fv(p.uLightDirObject, 1, glm::value_ptr(toLightObject));
-    if (p.uEyePosObject >= 0) gl.Uniform3fv(p.uEyePosObject, 1, glm::value_ptr(eyeObject));
+    const glm::mat3 normalToWorld = glm::transpose(glm::mat3(inverseModel));
+    for (std::size_t i = 0; i < p.bindings.size(); ++i) {
+        const GLint location = p.bindingLocations[i];
+        if (location < 0) continue;
+        switch (p.bindings[i].semantic) {
+            case Semantic::WorldViewProjection: gl.UniformMatrix4fv(location, 1, GL_FALSE, glm::value_ptr(mvp)); break;
+            case Semantic::LightDirection: gl.Uniform3fv(location, 1, glm::value_ptr(toLightObject)); break;
+            case Semantic::EyePosition: gl.Uniform3fv(location, 1, glm::value_ptr(eyeObject)); break;
+            case Semantic::NormalToWorld: gl.UniformMatrix3fv(location, 1, GL_FALSE, glm::value_ptr(normalToWorld)); break;
+            case Semantic::ShIrradiance: gl.Uniform3fv(location, 9, glm::value_ptr(r.environment[0])); break;
+        }
+    }
     for (std::size_t i = 0; i < p.parameters.size(); ++i) {
         const auto& param = p.parameters[i];
         auto it = r.overrides.find(param.uniform);

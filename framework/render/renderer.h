@@ -2,11 +2,16 @@
 // Draws one mesh with one effect variant into the current framebuffer of a gl::Context
 // (offscreen or window; the renderer does not know which).
 //
-// Uniforms the renderer supplies when a variant declares them (semantics):
-//   mat4 uModelViewProjection
-//   vec3 uLightDirObject   unit vector towards the light, in object space (inverse model, per frame on the CPU)
-//   vec3 uEyePosObject     camera position in object space
-// Everything else comes from the effect's parameters (defaults) or setParameter().
+// Uniforms the renderer supplies come from the effect's 'bind UNIFORM SEMANTIC' lines (effect.h:
+// world-view-projection, light-direction, eye-position, normal-to-world, sh-irradiance), and by
+// default the names uModelViewProjection, uLightDirObject (unit, towards the light, object space,
+// per frame on the CPU) and uEyePosObject. Everything else comes from the effect's parameters
+// (defaults) or setParameter().
+//
+// Variants: a material is the set of texture roles set with setTexture() (plus "ROLE-alpha" for a
+// four-channel image); setEffectForMaterial() compiles the variant those maps need. Each variant is
+// compiled once and cached; its vertex array holds only the attributes it reads (buffers are
+// uploaded the first time a variant reads them), and only the textures it samples are bound.
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -21,6 +26,7 @@
 #include "io/image.h"
 #include "render/camera.h"
 #include "render/effect.h"
+#include "render/sh_irradiance.h"
 
 namespace nm::render {
 
@@ -46,7 +52,22 @@ public:
     // Loads effects/NAME.effect and compiles the variant (features: the defaults when null).
     // Throws nm::Error for unknown effects, bad effect files and GLSL errors (naming file and line).
     void setEffect(const std::string& name, const std::set<std::string>* features = nullptr);
+    // setEffect() with the features the current material (the roles set so far) turns on.
+    void setEffectForMaterial(const std::string& name);
+    // Texture roles set so far, plus "ROLE-alpha" for four-channel images.
+    std::set<std::string> materialRoles() const;
     void setParameter(const std::string& uniform, std::vector<float> value);
+    // Diffuse environment for 'sh-irradiance' (default: the procedural sky).
+    void setEnvironment(const ShIrradiance& irradiance);
+
+    // What the current variant's linked program really uses (GL's active attributes and uniforms,
+    // sorted): the proof that an unused feature is not compiled in.
+    std::vector<std::string> activeAttributes() const;
+    std::vector<std::string> activeUniforms() const;
+    // Vertex attributes uploaded to buffers so far, and those the current vertex array enables.
+    std::vector<Attribute> uploadedAttributes() const;
+    // How many variants have been compiled (each once).
+    std::size_t compiledVariantCount() const;
 
     const EffectDescription& effect() const;
     const std::set<std::string>& features() const;

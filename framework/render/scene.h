@@ -1,5 +1,7 @@
 #pragma once
 // What one render shows: a mesh, the images its material uses, and a default effect.
+// The material is simply which maps are present; each map feeds the texture role named beside it,
+// and effects turn features on from those roles (Renderer::setEffectForMaterial).
 #include <optional>
 #include <string>
 
@@ -8,19 +10,33 @@
 
 namespace nm::render {
 
+class Renderer;
+
 struct Scene {
     std::string name;
     Mesh mesh;
-    std::optional<Image> normalMap;  // object-space normal map ("normal-map" texture role)
+    std::optional<Image> normalMap;         // object-space normal map ("normal-map")
+    std::optional<Image> tangentNormalMap;  // tangent-space normal map ("tangent-normal-map"; alpha may hold occlusion)
+    std::optional<Image> detailMap;         // tiled tangent-space detail map ("detail-map")
+    std::optional<Image> occlusionMap;      // ambient occlusion in R ("occlusion-map")
+    std::optional<Image> bentNormalMap;     // tangent-space bent normals ("bent-normal-map")
+    std::optional<Image> environment;       // equirectangular radiance; the procedural sky when absent
     // A three-quarter view from the +X+Z side shows shape better than a straight-on one.
     float defaultYawDeg = 50.0f;
     float defaultPitchDeg = 20.0f;
 
-    // object-space when there is a normal map, else gouraud.
-    std::string defaultEffect() const { return normalMap ? "object-space" : "gouraud"; }
+    // object-space when there is an object-space map, tangent-space with a tangent-space map, else gouraud.
+    std::string defaultEffect() const {
+        return normalMap ? "object-space" : tangentNormalMap ? "tangent-space" : "gouraud";
+    }
 };
 
-// The built-in scene that needs no download: the procedural embossed ring (geometry/procedural.h).
+// Uploads every map the scene has under its role, and its environment's SH irradiance.
+void bindMaterial(Renderer& renderer, const Scene& scene);
+
+// The built-in scene that needs no download: the procedural embossed ring (geometry/procedural.h)
+// with tangent frames and all its analytic maps (object- and tangent-space normals, occlusion,
+// bent normals, a detail map).
 Scene defaultScene();
 
 }  // namespace nm::render

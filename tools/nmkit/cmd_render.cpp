@@ -1,5 +1,8 @@
 // nmkit render: one offscreen frame (OSMesa) of a mesh with an effect, written as an image.
+#include <algorithm>
 #include <cstdio>
+#include <ranges>
+#include <set>
 #include <string>
 
 #include <fmt/format.h>
@@ -8,6 +11,7 @@
 #include "core/args.h"
 #include "core/error.h"
 #include "geometry/normals.h"
+#include "geometry/tangent_frames.h"
 #include "gl/context.h"
 #include "io/image.h"
 #include "io/mesh_io.h"
@@ -18,6 +22,8 @@ namespace {
 
 struct RenderOptions {
     std::string mesh, normalMap, effect, output;
+    std::string tangentNormalMap, detailMap, occlusionMap, bentNormalMap, environment;
+    std::optional<float> detailTiles;
     int width = 1024, height = 768, samples = 4;
     std::optional<float> yaw, pitch;
     nm::render::Lighting lighting;
@@ -27,7 +33,26 @@ nm::ArgParser makeParser(const char* program, const char* summary, RenderOptions
     nm::ArgParser p(program, summary);
     if (withMesh) p.positional("MESH", "mesh file (default: the built-in procedural scene)", &o.mesh, false);
     p.option("--normal-map", "IMG", "object-space normal map for the mesh", [&](const std::string& v) { o.normalMap = v; })
-        .option("--effect", "NAME", "effect from effects/ (gouraud, object-space; default: object-space with a map)",
+        .option("--tangent-normal-map", "IMG", "tangent-space normal map (alpha, if any, is read as occlusion)",
+                [&](const std::string& v) { o.tangentNormalMap = v; })
+        .option("--detail-map", "IMG", "tiled tangent-space detail normal map (effect detail)",
+                [&](const std::string& v) { o.detailMap = v; })
+        .option("--detail-tiles", "N", "how often the detail map repeats across the uv square (default 8)",
+                [&](const std::string& v) { o.detailTiles = nm::parseFloat("--detail-tiles", v); })
+        .option("--detail-scale", "N", "same as --detail-tiles",
+                [&](const std::string& v) { o.detailTiles = nm::parseFloat("--detail-scale", v); })
+        .option("--occlusion-map", "IMG", "ambient occlusion in the image's first channel (glTF-style R)",
+                [&](const std::string& v) { o.occlusionMap = v; })
+        .option("--occlusion", "IMG", "same as --occlusion-map", [&](const std::string& v) { o.occlusionMap = v; })
+        .option("--bent-normal-map", "IMG", "tangent-space bent normal map (effect bent-normal)",
+                [&](const std::string& v) { o.bentNormalMap = v; })
+        .option("--bent-normal", "IMG", "same as --bent-normal-map", [&](const std::string& v) { o.bentNormalMap = v; })
+        .option("--environment", "IMG", "equirectangular HDR/EXR environment (default: a procedural sky)",
+                [&](const std::string& v) { o.environment = v; })
+        .option("--env", "IMG", "same as --environment", [&](const std::string& v) { o.environment = v; })
+        .option("--effect", "NAME",
+                "effect from effects/ (gouraud, object-space, tangent-space, tangent-space-pixel, detail, occlusion, "
+                "bent-normal; default: object-space with a map)",
                 [&](const std::string& v) { o.effect = v; })
         .option("--size", "WxH", "image size in pixels (default 1024x768)",
                 [&](const std::string& v) { nm::parseSize("--size", v, o.width, o.height); })
@@ -55,32 +80,109 @@ nm::ArgParser makeParser(const char* program, const char* summary, RenderOptions
     return p;
 }
 
+std::set<std::string> materialRoles(const nm::render::Scene& s) {
+    std::set<std::string> roles;
+    if (s.normalMap) roles.insert("normal-map");
+    if (s.tangentNormalMap) {
+        roles.insert("tangent-normal-map");
+        if (s.tangentNormalMap->channels == 4) roles.insert("tangent-normal-map-alpha");
+    }
+    if (s.detailMap) roles.insert("detail-map");
+    if (s.occlusionMap) roles.insert("occlusion-map");
+    if (s.bentNormalMap) roles.insert("bent-normal-map");
+    return roles;
+}
+
+std::string describeRole(const std::string& role) {
+    if (role == "normal-map") return "an object-space normal map";
+    if (role == "tangent-normal-map") return "a tangent-space normal map";
+    if (role == "tangent-normal-map-alpha") return "occlusion in the tangent-space normal map's alpha";
+    if (role == "detail-map") return "a detail normal map";
+    if (role == "occlusion-map") return "an occlusion map";
+    if (role == "bent-normal-map") return "a bent-normal map";
+    return fmt::format("a '{}' image", role);
+}
+
+std::string optionFor(const std::string& role) {
+    if (role == "normal-map") return "--normal-map IMG";
+    if (role == "tangent-normal-map" || role == "tangent-normal-map-alpha") return "--tangent-normal-map IMG";
+    return fmt::format("--{} IMG", role);
+}
+
+// The built-in scene shows what the chosen effect is about: it lends the maps the effect's default
+// variant samples (and the first choice of each 'needs' line), not every analytic map it has, so
+// tangent-space stays plain and detail shows only the detail. Maps given on the command line win.
+void useBuiltInScene(nm::render::Scene& scene, const std::string& effectName) {
+    nm::render::Scene builtIn = nm::render::defaultScene();
+    std::set<std::string> lend;
+    if (!effectName.empty()) {
+        const auto effect = nm::render::loadEffect(nm::render::defaultEffectsDir(), effectName);
+        for (const auto& t : effect.texturesFor(effect.resolveFeatures())) lend.insert(t.role);
+        for (const auto& anyOf : effect.needs) lend.insert(anyOf.front());
+    } else {
+        lend.insert("normal-map");
+    }
+    auto take = [&](const char* role, std::optional<nm::Image>& mine, std::optional<nm::Image>& theirs) {
+        if (!mine && lend.count(role)) mine = std::move(theirs);
+    };
+    take("normal-map", scene.normalMap, builtIn.normalMap);
+    take("tangent-normal-map", scene.tangentNormalMap, builtIn.tangentNormalMap);
+    take("detail-map", scene.detailMap, builtIn.detailMap);
+    take("occlusion-map", scene.occlusionMap, builtIn.occlusionMap);
+    take("bent-normal-map", scene.bentNormalMap, builtIn.bentNormalMap);
+    scene.name = builtIn.name;
+    scene.mesh = std::move(builtIn.mesh);
+    scene.defaultYawDeg = builtIn.defaultYawDeg;
+    scene.defaultPitchDeg = builtIn.defaultPitchDeg;
+}
+
 int renderWith(RenderOptions& o) {
     if (o.output.empty()) throw nm::Error("missing -o OUT (the image to write)");
     // A misspelt effect is reported before any work.
     if (!o.effect.empty()) nm::render::loadEffect(nm::render::defaultEffectsDir(), o.effect);
     nm::render::Scene scene;
-    if (o.mesh.empty()) {
-        scene = nm::render::defaultScene();
-    } else {
+    if (!o.mesh.empty()) {
         scene.name = o.mesh;
         scene.mesh = nm::readMesh(o.mesh);
         if (!scene.mesh.hasNormals()) nm::computeSmoothNormals(scene.mesh);  // per-vertex lighting needs them
     }
     if (!o.normalMap.empty()) scene.normalMap = nm::readImage(o.normalMap);
+    if (!o.tangentNormalMap.empty()) scene.tangentNormalMap = nm::readImage(o.tangentNormalMap);
+    if (!o.detailMap.empty()) scene.detailMap = nm::readImage(o.detailMap);
+    if (!o.occlusionMap.empty()) scene.occlusionMap = nm::readImage(o.occlusionMap);
+    if (!o.bentNormalMap.empty()) scene.bentNormalMap = nm::readImage(o.bentNormalMap);
+    if (!o.environment.empty()) scene.environment = nm::readImage(o.environment);
+    if (o.mesh.empty()) useBuiltInScene(scene, o.effect);
     const std::string effectName = o.effect.empty() ? scene.defaultEffect() : o.effect;
 
     // Catch input mistakes before creating a context.
     const auto effect = nm::render::loadEffect(nm::render::defaultEffectsDir(), effectName);
-    for (const auto& t : effect.texturesFor(effect.resolveFeatures()))
-        if (t.role == "normal-map" && !scene.normalMap)
-            throw nm::Error(fmt::format("effect '{}' needs an object-space normal map: pass --normal-map IMG", effectName));
+    const auto roles = materialRoles(scene);
+    for (const auto& t : effect.texturesFor(effect.featuresForMaterial(roles)))
+        if (!roles.count(t.role))
+            throw nm::Error(fmt::format("effect '{}' needs {}: pass {}", effectName, describeRole(t.role), optionFor(t.role)));
+    for (const auto& anyOf : effect.needs)
+        if (std::none_of(anyOf.begin(), anyOf.end(), [&](const auto& r) { return roles.count(r) > 0; }))
+            throw nm::Error(fmt::format("effect '{}' needs {}", effectName,
+                                        fmt::join(anyOf | std::views::transform([](const std::string& r) {
+                                                      return fmt::format("{} ({})", describeRole(r), optionFor(r));
+                                                  }),
+                                                  " or ")));
+    const auto attributes = effect.attributesFor(effect.featuresForMaterial(roles));
+    if (std::find(attributes.begin(), attributes.end(), nm::render::Attribute::Tangent) != attributes.end() &&
+        scene.mesh.tangents.empty()) {
+        if (!scene.mesh.hasUvs())
+            throw nm::Error(fmt::format("{}: effect '{}' needs tangent frames, and the mesh has no uvs to build them from",
+                                        scene.name, effectName));
+        nm::computeTangentFrames(scene.mesh);
+    }
 
     auto context = nm::gl::createOffscreenContext(o.width, o.height, o.samples);
     nm::render::Renderer renderer(*context);
     renderer.setMesh(scene.mesh);
-    if (scene.normalMap) renderer.setTexture("normal-map", *scene.normalMap);
-    renderer.setEffect(effectName);
+    nm::render::bindMaterial(renderer, scene);
+    renderer.setEffectForMaterial(effectName);
+    if (o.detailTiles && renderer.features().count("DETAIL_MAP")) renderer.setParameter("uDetailTiles", {*o.detailTiles});
     try {
         renderer.checkInputs();
     } catch (const nm::Error& e) {
@@ -120,5 +222,6 @@ int runDemo(int argc, char** argv) {
 
 }  // namespace
 
-NMKIT_COMMAND("render", "render a mesh offscreen with an effect (gouraud, object-space) to an image", runRender);
+NMKIT_COMMAND("render", "render a mesh offscreen with an effect (gouraud, object-space, tangent-space, ...) to an image",
+              runRender);
 NMKIT_COMMAND("demo", "render the built-in procedural scene to out/default-scene.png", runDemo);
