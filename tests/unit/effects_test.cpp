@@ -1,0 +1,505 @@
+// The tangent-space family of effects (tangent-space, tangent-space-pixel, detail, occlusion,
+// bent-normal): SH irradiance against analytic cases, the shader math against a CPU evaluation,
+// tangent- vs object-space agreement, variants that compile and upload only what they use, goldens.
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <sys/wait.h>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "geometry/procedural.h"
+#include "gl/context.h"
+#include "render/renderer.h"
+#include "render/scene.h"
+#include "render/sh_irradiance.h"
+#include "support/image_compare.h"
+#include "support/test_data.h"
+
+namespace {
+
+using nm::render::Attribute;
+
+constexpr int kWidth = 256, kHeight = 192;
+// Same reasoning and numbers as render_test.cpp's goldens.
+const nm::test::ImageTolerance kGoldenTolerance{4, 0.002, 0.15};
+
+nm::gl::Context& context() {
+    static auto c = nm::gl::createOffscreenContext(kWidth, kHeight, 4);
+    return *c;
+}
+
+const nm::render::Scene& ring() {
+    static const nm::render::Scene scene = nm::render::defaultScene();
+    return scene;
+}
+
+std::string errorOf(const std::function<void()>& fn) {
+    try {
+        fn();
+    } catch (const nm::Error& e) {
+        return e.what();
+    }
+    return "";
+}
+
+// The ring with only the maps named (so the material turns on only their features).
+nm::render::Scene ringWith(std::initializer_list<const char*> roles) {
+    const nm::render::Scene& all = ring();
+    nm::render::Scene s;
+    s.name = all.name;
+    s.mesh = all.mesh;
+    s.defaultYawDeg = all.defaultYawDeg;
+    s.defaultPitchDeg = all.defaultPitchDeg;
+    for (std::string r : roles) {
+        if (r == "normal-map") s.normalMap = all.normalMap;
+        if (r == "tangent-normal-map") s.tangentNormalMap = all.tangentNormalMap;
+        if (r == "detail-map") s.detailMap = all.detailMap;
+        if (r == "occlusion-map") s.occlusionMap = all.occlusionMap;
+        if (r == "bent-normal-map") s.bentNormalMap = all.bentNormalMap;
+    }
+    return s;
+}
+
+nm::render::Camera ringCamera(const nm::render::Scene& s) {
+    return nm::render::Camera::fit(s.mesh, float(kWidth) / kHeight, s.defaultYawDeg, s.defaultPitchDeg);
+}
+
+nm::Image render(const nm::render::Scene& scene, const std::string& effect,
+                 const std::set<std::string>* features = nullptr,
+                 const std::vector<std::pair<std::string, std::vector<float>>>& parameters = {}) {
+    nm::render::Renderer renderer(context());
+    renderer.setMesh(scene.mesh);
+    nm::render::bindMaterial(renderer, scene);
+    if (features) renderer.setEffect(effect, features);
+    else renderer.setEffectForMaterial(effect);
+    for (const auto& [name, value] : parameters) renderer.setParameter(name, value);
+    return renderer.renderImage(ringCamera(scene), nm::render::Lighting{});
+}
+
+// PSNR of 8-bit RGB (alpha ignored), over the whole frame.
+double psnr(const nm::Image& a, const nm::Image& b) {
+    double sum = 0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+        if (i % 4 == 3) continue;
+        const double d = 255.0 * (a.pixels[i] - b.pixels[i]);
+        sum += d * d, ++n;
+    }
+    const double mse = sum / n;
+    return mse == 0 ? 99.0 : 10.0 * std::log10(255.0 * 255.0 / mse);
+}
+
+std::set<std::string> noFeatures;
+
+}  // namespace
+
+// --- SH irradiance --------------------------------------------------------------------------------
+
+TEST(ShIrradiance, ConstantEnvironmentGivesPiTimesRadiance) {
+    const nm::Image env(64, 32, 3, 0.7f);
+    const auto sh = nm::render::projectIrradiance(env);
+    for (const glm::vec3 n : {glm::vec3(0, 1, 0), glm::vec3(0, -1, 0), glm::normalize(glm::vec3(1, 2, -3))}) {
+        const glm::vec3 e = nm::render::evaluateIrradiance(sh, n);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(e[c], std::numbers::pi * 0.7, 2e-3) << c;
+    }
+}
+
+TEST(ShIrradiance, LinearEnvironmentIsExact) {
+    // L(d) = 1 + d.z lies in bands 0 and 1, so E(n) = pi + (2 pi / 3) n.z exactly.
+    nm::Image env(128, 64, 1);
+    for (int y = 0; y < env.height; ++y)
+        for (int x = 0; x < env.width; ++x)
+            env.at(x, y)[0] = 1.0f + nm::render::equirectDirection(x + 0.5, y + 0.5, env.width, env.height).z;
+    const auto sh = nm::render::projectIrradiance(env);
+    for (const glm::vec3 n : {glm::vec3(0, 0, 1), glm::vec3(0, 0, -1), glm::normalize(glm::vec3(1, 1, 1))}) {
+        const double expected = std::numbers::pi + 2.0 * std::numbers::pi / 3.0 * n.z;
+        EXPECT_NEAR(nm::render::evaluateIrradiance(sh, n).x, expected, 2e-3);
+    }
+}
+
+TEST(ShIrradiance, ClampedCosineLobeMatchesItsNineTermTruncation) {
+    // L(d) = max(0, d.y): the true irradiance at +Y is 2 pi / 3 and 0 at -Y. Nine terms give
+    // pi/4 + pi/3 + 5 pi / 64 = 2.0764 and pi/4 - pi/3 + 5 pi / 64 = -0.0181 (Ramamoorthi-Hanrahan's
+    // few-percent error), and the direction convention puts +Y at the top row.
+    nm::Image env(256, 128, 1);
+    for (int y = 0; y < env.height; ++y)
+        for (int x = 0; x < env.width; ++x)
+            env.at(x, y)[0] = std::max(0.0f, nm::render::equirectDirection(x + 0.5, y + 0.5, env.width, env.height).y);
+    EXPECT_GT(nm::render::equirectDirection(0.5, 0.5, 256, 128).y, 0.99f);
+    const auto sh = nm::render::projectIrradiance(env);
+    const double pi = std::numbers::pi;
+    EXPECT_NEAR(nm::render::evaluateIrradiance(sh, {0, 1, 0}).x, pi / 4 + pi / 3 + 5 * pi / 64, 2e-3);
+    EXPECT_NEAR(nm::render::evaluateIrradiance(sh, {0, -1, 0}).x, pi / 4 - pi / 3 + 5 * pi / 64, 2e-3);
+    EXPECT_NEAR(nm::render::evaluateIrradiance(sh, {0, 1, 0}).x, 2 * pi / 3, 0.02 * 2 * pi / 3);
+    // Sideways: the band-2 zonal term is weighted by P2(0) = -1/2.
+    EXPECT_NEAR(nm::render::evaluateIrradiance(sh, {1, 0, 0}).x, pi / 4 - 5 * pi / 128, 2e-3);
+}
+
+TEST(ShIrradiance, ProceduralSkyIsBrighterAboveThanBelow) {
+    const auto& sh = nm::render::proceduralSkyIrradiance();
+    const glm::vec3 up = nm::render::evaluateIrradiance(sh, {0, 1, 0}), down = nm::render::evaluateIrradiance(sh, {0, -1, 0});
+    EXPECT_GT(up.z, 1.5f * down.z);
+    EXPECT_GT(up.z, up.x) << "a blue sky";
+    for (float v : nm::render::proceduralSky().pixels) EXPECT_TRUE(std::isfinite(v) && v >= 0.0f);
+}
+
+// --- procedural maps ------------------------------------------------------------------------------
+
+TEST(ProceduralMaps, TangentMapIsTheObjectMapInTheAnalyticFrame) {
+    const auto& s = ring();
+    ASSERT_TRUE(s.tangentNormalMap && s.normalMap && s.occlusionMap && s.bentNormalMap && s.detailMap);
+    const nm::Image& t = *s.tangentNormalMap;
+    const nm::Image& o = *s.normalMap;
+    double worst = 0;
+    for (int y = 3; y < t.height; y += 37)
+        for (int x = 5; x < t.width; x += 41) {
+            const double u = (x + 0.5) / t.width, v = 1.0 - (y + 0.5) / t.height;
+            const glm::mat3 frame = nm::procedural::embossedRingTangentFrame(u, v);
+            glm::vec3 nt, no;
+            for (int c = 0; c < 3; ++c) nt[c] = t.at(x, y)[c] * 2 - 1, no[c] = o.at(x, y)[c] * 2 - 1;
+            worst = std::max(worst, static_cast<double>(glm::length(frame * nt - no)));
+        }
+    EXPECT_LT(worst, 1e-5);
+    // The mesh's own frames (computeTangentFrames) agree with the analytic frame at the vertices.
+    for (std::size_t i = 0; i < s.mesh.positions.size(); i += 17) {
+        const glm::vec2 uv = s.mesh.uvs[i];
+        const glm::mat3 frame = nm::procedural::embossedRingTangentFrame(uv.x, uv.y);
+        EXPECT_GT(glm::dot(glm::vec3(s.mesh.tangents[i]), frame[0]), 0.99f) << i;
+        EXPECT_EQ(s.mesh.tangents[i].w, 1.0f) << i;
+    }
+    // Occlusion in [0,1], darker on the inner side; bent normals are unit and in the upper hemisphere.
+    EXPECT_LT(nm::procedural::embossedRingOcclusion(0.1, 0.5), nm::procedural::embossedRingOcclusion(0.1, 0.0));
+    for (float v : s.occlusionMap->pixels) ASSERT_TRUE(v >= 0.0f && v <= 1.0f);
+    EXPECT_GT(nm::procedural::embossedRingBentNormalTangent(0.3, 0.4).z, 0.0f);
+}
+
+// --- the shader math against a CPU evaluation -----------------------------------------------------
+
+namespace {
+
+// A quad facing the default camera (at +Z, looking down -Z, no rotation) with frame T=+X, B=+Y, N=+Z.
+nm::Mesh frameQuad() {
+    nm::Mesh m;
+    m.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+    m.normals.assign(4, {0, 0, 1});
+    m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    m.tangents.assign(4, {1, 0, 0, 1});
+    m.binormals.assign(4, {0, 1, 0});
+    m.indices = {0, 1, 2, 0, 2, 3};
+    return m;
+}
+
+nm::Image constantMap(const glm::vec3& n, int channels = 3, float alpha = 1.0f) {
+    nm::Image map(4, 4, channels);
+    for (int i = 0; i < 16; ++i) {
+        for (int c = 0; c < 3; ++c) map.pixels[i * channels + c] = n[c] * 0.5f + 0.5f;
+        if (channels == 4) map.pixels[i * channels + 3] = alpha;
+    }
+    return map;
+}
+
+// What the texture unit returns for an encoded unit vector: 8-bit levels, decoded.
+glm::vec3 decoded8(const glm::vec3& n) {
+    glm::vec3 r;
+    for (int c = 0; c < 3; ++c) r[c] = nm::quantize(n[c] * 0.5f + 0.5f, nm::PixelFormat::UInt8) / 255.0f * 2 - 1;
+    return r;
+}
+
+glm::vec3 centrePixel(const nm::Image& image) {
+    const float* p = image.at(kWidth / 2, kHeight / 2);
+    return {p[0], p[1], p[2]};
+}
+
+}  // namespace
+
+TEST(EffectMath, ShadersAgreeWithACpuEvaluationWithin2Of255) {
+    const glm::vec3 mapNormal = glm::normalize(glm::vec3(0.3f, -0.2f, 0.93f));
+    const glm::vec3 bent = glm::normalize(glm::vec3(-0.4f, 0.3f, 0.87f));
+    const glm::vec3 detail = glm::normalize(glm::vec3(-0.25f, 0.15f, 0.95f));
+    const float occlusion = 0.6f;
+    const glm::vec3 toLight = glm::normalize(nm::render::Lighting{}.toLightView);
+    const glm::vec3 diffuse(0.72f, 0.70f, 0.66f), ambient(0.18f, 0.18f, 0.20f);
+
+    nm::render::Renderer renderer(context());
+    renderer.setMesh(frameQuad());
+    renderer.setTexture("tangent-normal-map", constantMap(mapNormal));
+    renderer.setTexture("bent-normal-map", constantMap(bent));
+    renderer.setTexture("detail-map", constantMap(detail));
+    renderer.setTexture("occlusion-map", nm::Image(4, 4, 1, occlusion));
+    renderer.setParameter("uSpecular", {0, 0, 0});  // the highlight depends on the pixel's eye vector
+    nm::render::Camera camera;                        // at (0, 0, 1), no rotation: view = world = object
+    const glm::vec3 m = glm::normalize(decoded8(mapNormal));
+    auto expectColour = [&](const std::string& what, const glm::vec3& expected) {
+        const glm::vec3 got = centrePixel(renderer.renderImage(camera, {}));
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], expected[c], 2.0f / 255) << what << " channel " << c;
+    };
+
+    for (const char* effect : {"tangent-space", "tangent-space-pixel"}) {
+        const std::set<std::string> features{"SPECULAR"};
+        renderer.setEffect(effect, &features);
+        expectColour(effect, diffuse * (ambient + std::max(0.0f, glm::dot(m, toLight))));
+    }
+    {
+        const std::set<std::string> features{"SPECULAR", "OCCLUSION_MAP"};
+        renderer.setEffect("occlusion", &features);
+        expectColour("occlusion", diffuse * (ambient * occlusion + std::max(0.0f, glm::dot(m, toLight))));
+    }
+    {
+        // RNM on the CPU: t = base + z, u = detail * (-1,-1,1), n = t dot(t,u) / t.z - u.
+        const glm::vec3 t = decoded8(mapNormal) + glm::vec3(0, 0, 1), u = decoded8(detail) * glm::vec3(-1, -1, 1);
+        const glm::vec3 blended = glm::normalize(t * glm::dot(t, u) / t.z - u);
+        const std::set<std::string> features{"SPECULAR", "PER_PIXEL_TBN", "DETAIL_MAP"};
+        renderer.setEffect("detail", &features);  // eye distance 1 < uDetailFade.x: full detail
+        expectColour("detail", diffuse * (ambient + std::max(0.0f, glm::dot(blended, toLight))));
+    }
+    {
+        const std::set<std::string> features{"SPECULAR", "PER_PIXEL_TBN", "ENVIRONMENT", "BENT_NORMAL", "OCCLUSION_MAP"};
+        renderer.setEffect("bent-normal", &features);
+        const glm::vec3 e = nm::render::evaluateIrradiance(nm::render::proceduralSkyIrradiance(),
+                                                           glm::normalize(decoded8(bent)));
+        expectColour("bent-normal",
+                     diffuse * (e / std::numbers::pi_v<float> * occlusion + std::max(0.0f, glm::dot(m, toLight))));
+    }
+}
+
+// --- tangent- vs object-space on the same asset ---------------------------------------------------
+
+TEST(TangentSpace, AgreesWithObjectSpaceOnTheSameAsset) {
+    const auto scene = ringWith({"normal-map", "tangent-normal-map"});
+    const nm::Image objectSpace = render(scene, "object-space");
+    const nm::Image perVertex = render(scene, "tangent-space");
+    const nm::Image perPixel = render(scene, "tangent-space-pixel");
+    const auto dv = nm::test::compareImages(perVertex, objectSpace, {});
+    const auto dp = nm::test::compareImages(perPixel, objectSpace, {});
+    std::printf("tangent-space (per-vertex light) vs object-space: %s, PSNR %.2f dB\n", dv.summary().c_str(),
+                psnr(perVertex, objectSpace));
+    std::printf("tangent-space-pixel (per-pixel TBN) vs object-space: %s, PSNR %.2f dB\n", dp.summary().c_str(),
+                psnr(perPixel, objectSpace));
+    // Measured mean 0.265 / 0.244 (PSNR 48.4 / 48.9 dB; llvmpipe, Mesa 22.3.6): the low-poly mesh's
+    // interpolated frame vs the analytic one is most of it; the article's per-vertex light and eye
+    // vectors add interpolation error on top. Differences concentrate on silhouettes.
+    EXPECT_LT(dv.meanAbsDiff, 0.4);
+    EXPECT_LT(dp.meanAbsDiff, 0.35);
+    EXPECT_GT(psnr(perPixel, objectSpace), 45.0);
+    EXPECT_LT(dp.meanAbsDiff, dv.meanAbsDiff) << "the per-pixel frame is the more exact one";
+}
+
+// --- variants: only what a scene needs ------------------------------------------------------------
+
+TEST(EffectVariants, ObjectSpaceUploadsNoTangentFrames) {
+    // The ring mesh has tangents and binormals, and still only positions and uvs go to the GPU.
+    ASSERT_FALSE(ring().mesh.tangents.empty());
+    nm::render::Renderer renderer(context());
+    renderer.setMesh(ring().mesh);
+    nm::render::bindMaterial(renderer, ringWith({"normal-map"}));
+    renderer.setEffectForMaterial("object-space");
+    renderer.render(ringCamera(ring()), {});
+    EXPECT_EQ(renderer.uploadedAttributes(), (std::vector<Attribute>{Attribute::Position, Attribute::Uv}));
+    EXPECT_EQ(renderer.activeAttributes(), (std::vector<std::string>{"aPosition", "aUv"}));
+    // The per-pixel TBN variant adds normal and tangent, never the binormal (rebuilt from the sign).
+    renderer.setTexture("tangent-normal-map", *ring().tangentNormalMap);
+    renderer.setEffectForMaterial("tangent-space-pixel");
+    renderer.render(ringCamera(ring()), {});
+    EXPECT_EQ(renderer.uploadedAttributes(),
+              (std::vector<Attribute>{Attribute::Position, Attribute::Normal, Attribute::Uv, Attribute::Tangent}));
+    EXPECT_EQ(renderer.activeAttributes(), (std::vector<std::string>{"aNormal", "aPosition", "aTangent", "aUv"}));
+    // The article's variant reads the binormal attribute.
+    renderer.setEffectForMaterial("tangent-space");
+    renderer.render(ringCamera(ring()), {});
+    EXPECT_EQ(renderer.activeAttributes(),
+              (std::vector<std::string>{"aBinormal", "aNormal", "aPosition", "aTangent", "aUv"}));
+}
+
+TEST(EffectVariants, MaterialTurnsOnOnlyTheFeaturesItsMapsFeed) {
+    nm::render::Renderer renderer(context());
+    renderer.setMesh(ring().mesh);
+    renderer.setTexture("tangent-normal-map", *ring().tangentNormalMap);
+    renderer.setEffectForMaterial("tangent-space-pixel");
+    EXPECT_EQ(renderer.features(), (std::set<std::string>{"PER_PIXEL_TBN", "SPECULAR"}));
+    // Nothing of detail, occlusion or the environment is compiled in.
+    const auto plain = renderer.activeUniforms();
+    for (const char* absent : {"uDetailMap", "uDetailTiles", "uDetailFade", "uOcclusionMap", "uBentNormalMap",
+                               "uShIrradiance", "uNormalToWorld", "uEnvironmentStrength"})
+        EXPECT_EQ(std::count(plain.begin(), plain.end(), absent), 0) << absent;
+    EXPECT_EQ(std::count(plain.begin(), plain.end(), "uNormalMap"), 1);
+
+    renderer.setTexture("detail-map", *ring().detailMap);
+    renderer.setEffectForMaterial("tangent-space-pixel");
+    EXPECT_EQ(renderer.features(), (std::set<std::string>{"DETAIL_MAP", "PER_PIXEL_TBN", "SPECULAR"}));
+    const auto detailed = renderer.activeUniforms();
+    for (const char* present : {"uDetailMap", "uDetailTiles", "uDetailFade"})
+        EXPECT_EQ(std::count(detailed.begin(), detailed.end(), present), 1) << present;
+
+    // ATI-style occlusion in the normal map's alpha turns on OCCLUSION_IN_ALPHA, a separate map OCCLUSION_MAP.
+    nm::Image rgba(4, 4, 4, 1.0f);
+    renderer.setTexture("tangent-normal-map", rgba);
+    renderer.setEffectForMaterial("occlusion");
+    EXPECT_TRUE(renderer.features().count("OCCLUSION_IN_ALPHA"));
+    EXPECT_FALSE(renderer.features().count("OCCLUSION_MAP"));
+    renderer.setTexture("occlusion-map", nm::Image(4, 4, 1, 1.0f));
+    renderer.setEffectForMaterial("occlusion");
+    EXPECT_TRUE(renderer.features().count("OCCLUSION_MAP"));
+    const auto occluded = renderer.activeUniforms();
+    EXPECT_EQ(std::count(occluded.begin(), occluded.end(), "uOcclusionMap"), 1);
+    EXPECT_EQ(std::count(occluded.begin(), occluded.end(), "uShIrradiance"), 0);
+}
+
+TEST(EffectVariants, EachVariantCompilesOnce) {
+    nm::render::Renderer renderer(context());
+    renderer.setMesh(ring().mesh);
+    renderer.setTexture("tangent-normal-map", *ring().tangentNormalMap);
+    renderer.setEffectForMaterial("tangent-space");
+    renderer.setEffectForMaterial("tangent-space-pixel");
+    renderer.setEffectForMaterial("tangent-space");
+    renderer.setEffectForMaterial("tangent-space-pixel");
+    EXPECT_EQ(renderer.compiledVariantCount(), 2u);
+}
+
+TEST(EffectVariants, MissingMapsAreNamed) {
+    nm::render::Renderer renderer(context());
+    renderer.setMesh(ring().mesh);
+    renderer.setTexture("tangent-normal-map", *ring().tangentNormalMap);
+    renderer.setEffectForMaterial("detail");
+    EXPECT_NE(errorOf([&] { renderer.checkInputs(); }).find("needs a 'detail-map' texture"), std::string::npos);
+    renderer.setEffectForMaterial("occlusion");
+    const std::string occlusion = errorOf([&] { renderer.checkInputs(); });
+    EXPECT_NE(occlusion.find("needs one of occlusion-map or tangent-normal-map-alpha"), std::string::npos) << occlusion;
+    // A mesh without tangent frames cannot feed a tangent-space effect.
+    nm::Mesh bare = ring().mesh;
+    bare.tangents.clear();
+    bare.binormals.clear();
+    renderer.setMesh(bare);
+    renderer.setEffectForMaterial("tangent-space-pixel");
+    EXPECT_NE(errorOf([&] { renderer.checkInputs(); }).find("vertex attribute 'tangent'"), std::string::npos);
+}
+
+TEST(EffectVariants, AnImpossibleVariantFailsWithTheShaderLine) {
+    // The environment needs a world-space normal, which the per-vertex variant never forms.
+    nm::render::Renderer renderer(context());
+    const std::set<std::string> features{"ENVIRONMENT"};
+    const std::string message = errorOf([&] { renderer.setEffect("tangent-space", &features); });
+    EXPECT_NE(message.find("tangent-space.effect:"), std::string::npos) << message;
+    EXPECT_NE(message.find("tangent-space.frag:5"), std::string::npos) << message;
+    EXPECT_NE(message.find("ENVIRONMENT needs PER_PIXEL_TBN"), std::string::npos) << message;
+}
+
+TEST(EffectFormat, BindNeedsWhenAndNegatedConditions) {
+    auto dir = nm::test::scratchDir();
+    auto write = [&](const std::string& text) {
+        std::ofstream(dir / "x.vert") << "void main() {}\n";
+        std::ofstream(dir / "e.effect") << "effect e\nstage vertex x.vert\nstage fragment x.vert\nattribute position\n" << text;
+        return dir / "e.effect";
+    };
+    auto effect = nm::render::parseEffect(write("feature A off when a-map b-map\nfeature B on\n"
+                                                "attribute normal if !B\nbind uM world-view-projection if A\n"
+                                                "bind uSh sh-irradiance\nneeds a-map c-map\n"));
+    EXPECT_EQ(effect.featuresForMaterial({"a-map"}), std::set<std::string>{"B"});
+    EXPECT_EQ(effect.featuresForMaterial({"a-map", "b-map"}), (std::set<std::string>{"A", "B"}));
+    EXPECT_EQ(effect.attributesFor({"B"}).size(), 1u);
+    EXPECT_EQ(effect.attributesFor({}).size(), 2u);
+    const auto bindings = effect.bindingsFor({"A"});
+    // Declared: uM, uSh; historical names fill the semantics nobody bound.
+    ASSERT_EQ(bindings.size(), 4u);
+    EXPECT_EQ(bindings[0].uniform, "uM");
+    EXPECT_EQ(bindings[1].semantic, nm::render::Semantic::ShIrradiance);
+    EXPECT_EQ(effect.bindingsFor({})[0].uniform, "uSh");
+    ASSERT_EQ(effect.needs.size(), 1u);
+
+    EXPECT_NE(errorOf([&] { nm::render::parseEffect(write("bind uM model-matrix\n")); }).find("e.effect:5: unknown semantic 'model-matrix'"),
+              std::string::npos);
+    EXPECT_NE(errorOf([&] { nm::render::parseEffect(write("attribute uv if !NOPE\n")); }).find("e.effect:5: 'if !NOPE'"),
+              std::string::npos);
+    EXPECT_NE(errorOf([&] { nm::render::parseEffect(write("feature A on when\n")); }).find("e.effect:5: expected 'feature NAME"),
+              std::string::npos);
+    EXPECT_NE(errorOf([&] { nm::render::parseEffect(write("feature A on\nfeature A off\n")); }).find("e.effect:6: feature 'A' declared twice"),
+              std::string::npos);
+}
+
+// --- what each feature does -----------------------------------------------------------------------
+
+TEST(EffectFeatures, OcclusionDarkensOnlyTheAmbient) {
+    // With no ambient light, occlusion changes nothing: direct light is never occluded.
+    const std::vector<std::pair<std::string, std::vector<float>>> noAmbient = {{"uAmbient", {0, 0, 0}}};
+    const std::set<std::string> plain{"SPECULAR", "PER_PIXEL_TBN"}, occluded{"SPECULAR", "PER_PIXEL_TBN", "OCCLUSION_MAP"};
+    const auto scene = ringWith({"tangent-normal-map", "occlusion-map"});
+    const auto same = nm::test::compareImages(render(scene, "occlusion", &occluded, noAmbient),
+                                              render(scene, "occlusion", &plain, noAmbient), {0, 0.0, 0.0});
+    EXPECT_EQ(same.maxChannelDiff, 0) << same.summary();
+    // With ambient it darkens.
+    const auto darker = nm::test::compareImages(render(scene, "occlusion", &occluded), render(scene, "occlusion", &plain), {});
+    EXPECT_GT(darker.meanAbsDiff, 1.0) << darker.summary();
+}
+
+TEST(EffectFeatures, OcclusionInAlphaEqualsASeparateMap) {
+    auto separate = ringWith({"tangent-normal-map", "occlusion-map"});
+    auto inAlpha = ringWith({});
+    nm::Image rgba(separate.tangentNormalMap->width, separate.tangentNormalMap->height, 4);
+    for (std::size_t i = 0, n = static_cast<std::size_t>(rgba.width) * rgba.height; i < n; ++i) {
+        for (int c = 0; c < 3; ++c) rgba.pixels[i * 4 + c] = separate.tangentNormalMap->pixels[i * 3 + c];
+        rgba.pixels[i * 4 + 3] = separate.occlusionMap->pixels[i];
+    }
+    inAlpha.tangentNormalMap = std::move(rgba);
+    const auto d = nm::test::compareImages(render(inAlpha, "occlusion"), render(separate, "occlusion"), {1, 0.0, 0.05});
+    EXPECT_LE(d.maxChannelDiff, 1) << d.summary();
+}
+
+TEST(EffectFeatures, DetailFadesOutWithDistance) {
+    const auto scene = ringWith({"tangent-normal-map", "detail-map"});
+    const std::set<std::string> without{"SPECULAR", "PER_PIXEL_TBN"};
+    const nm::Image base = render(scene, "tangent-space-pixel", &without);
+    // Faded out nearer than the ring: exactly the base map (RNM with a flat detail is the identity).
+    const auto far = nm::test::compareImages(render(scene, "detail", nullptr, {{"uDetailFade", {0.1f, 0.2f}}}), base, {});
+    EXPECT_LE(far.maxChannelDiff, 1) << far.summary();
+    const auto near = nm::test::compareImages(render(scene, "detail"), base, {});
+    EXPECT_GT(near.meanAbsDiff, 0.6) << near.summary();  // measured 1.08
+    std::printf("detail vs base at the default view: %s\n", near.summary().c_str());
+}
+
+TEST(EffectFeatures, BentNormalsChangeTheEnvironmentLighting) {
+    const auto scene = ringWith({"tangent-normal-map", "occlusion-map", "bent-normal-map"});
+    const std::set<std::string> plainNormal{"SPECULAR", "PER_PIXEL_TBN", "ENVIRONMENT", "OCCLUSION_MAP"};
+    const nm::Image bent = render(scene, "bent-normal"), plain = render(scene, "bent-normal", &plainNormal);
+    const auto d = nm::test::compareImages(bent, plain, {});
+    std::printf("bent-normal vs plain-normal environment: %s, PSNR %.2f dB\n", d.summary().c_str(), psnr(bent, plain));
+    // Measured mean 0.31/255 over the frame (half of it background), up to 10/255 on the tube's inner
+    // side, where the bent normals lean out of the hole towards brighter sky.
+    EXPECT_GT(d.meanAbsDiff, 0.2) << d.summary();
+    EXPECT_GE(d.maxChannelDiff, 6) << d.summary();
+}
+
+// --- goldens (regenerate with scripts/update-goldens.sh) ------------------------------------------
+
+TEST(RenderGolden, DefaultSceneTangentSpace) {
+    EXPECT_TRUE(nm::test::matchesGolden(render(ringWith({"tangent-normal-map"}), "tangent-space"),
+                                        "default-scene-tangent-space", kGoldenTolerance));
+}
+
+TEST(RenderGolden, DefaultSceneTangentSpacePixel) {
+    EXPECT_TRUE(nm::test::matchesGolden(render(ringWith({"tangent-normal-map"}), "tangent-space-pixel"),
+                                        "default-scene-tangent-space-pixel", kGoldenTolerance));
+}
+
+TEST(RenderGolden, DefaultSceneDetail) {
+    EXPECT_TRUE(nm::test::matchesGolden(render(ringWith({"tangent-normal-map", "detail-map"}), "detail"),
+                                        "default-scene-detail", kGoldenTolerance));
+}
+
+TEST(RenderGolden, DefaultSceneOcclusion) {
+    EXPECT_TRUE(nm::test::matchesGolden(render(ringWith({"tangent-normal-map", "occlusion-map"}), "occlusion"),
+                                        "default-scene-occlusion", kGoldenTolerance));
+}
+
+TEST(RenderGolden, DefaultSceneBentNormal) {
+    EXPECT_TRUE(nm::test::matchesGolden(
+        render(ringWith({"tangent-normal-map", "occlusion-map", "bent-normal-map"}), "bent-normal"),
+        "default-scene-bent-normal", kGoldenTolerance));
+}
+
+TEST(RenderGolden, DefaultScenePlainNormalEnvironment) {
+    const std::set<std::string> plainNormal{"SPECULAR", "PER_PIXEL_TBN", "ENVIRONMENT", "OCCLUSION_MAP"};
+    EXPECT_TRUE(nm::test::matchesGolden(render(ringWith({"tangent-normal-map", "occlusion-map"}), "bent-normal", &plainNormal),
+                                        "default-scene-plain-normal-environment", kGoldenTolerance));
+}
