@@ -503,3 +503,86 @@ TEST(RenderGolden, DefaultScenePlainNormalEnvironment) {
     EXPECT_TRUE(nm::test::matchesGolden(render(ringWith({"tangent-normal-map", "occlusion-map"}), "bent-normal", &plainNormal),
                                         "default-scene-plain-normal-environment", kGoldenTolerance));
 }
+
+// --- nmkit render with the new effects ------------------------------------------------------------
+
+namespace {
+
+struct CliResult {
+    int status;
+    std::string stderrText;
+};
+
+CliResult runNmkit(const std::string& args, const std::filesystem::path& dir) {
+    const auto errFile = dir / "stderr.txt";
+    const std::string command = fmt::format("'{}/nmkit' {} > /dev/null 2> '{}'", NMKIT_BIN_DIR, args, errFile.string());
+    const int raw = std::system(command.c_str());
+    std::ifstream in(errFile);
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, text};
+}
+
+}  // namespace
+
+TEST(RenderCliEffects, MissingMapsNameTheOptionTheEffectNeeds) {
+    NMKIT_REQUIRE_SHARED("ati/CarLow.nmf");
+    auto dir = nm::test::scratchDir();
+    const auto out = dir / "out.png";
+    nm::writeImage(dir / "flat.png", constantMap({0, 0, 1}));
+    // fmt rather than string '+' chains: gcc 12 warns falsely (-Wrestrict) on those.
+    const std::string car = fmt::format("'{}'", nm::test::sharedData("ati/CarLow.nmf").string());
+    const std::string flat = fmt::format(" --tangent-normal-map '{}'", (dir / "flat.png").string());
+    struct Case {
+        std::string args, expected;
+    };
+    const std::vector<Case> cases = {
+        {car + " --effect tangent-space", "needs a tangent-space normal map: pass --tangent-normal-map IMG"},
+        {car + " --effect detail" + flat, "needs a detail normal map: pass --detail-map IMG"},
+        {car + " --effect occlusion" + flat, "needs an occlusion map (--occlusion-map IMG) or occlusion in the"},
+        {fmt::format("{} --effect bent-normal{} --occlusion-map '{}'", car, flat, (dir / "flat.png").string()),
+         "needs a bent-normal map: pass --bent-normal-map IMG"},
+        {fmt::format("--effect bent-normal --environment '{}'", (dir / "missing.exr").string()), "missing.exr"},
+        {"--effect detail --detail-tiles x", "--detail-tiles"},
+    };
+    for (const Case& c : cases) {
+        const CliResult r = runNmkit(fmt::format("render {} --size 64x48 -o '{}'", c.args, out.string()), dir);
+        EXPECT_EQ(r.status, 1) << c.args << "\n" << r.stderrText;
+        EXPECT_NE(r.stderrText.find(c.expected), std::string::npos) << c.args << "\n" << r.stderrText;
+        EXPECT_FALSE(std::filesystem::exists(out)) << c.args;
+    }
+}
+
+TEST(RenderCliEffects, EnvironmentImageLightsTheBentNormalEffect) {
+    // A red-only environment: the ambient share of every lit pixel turns red.
+    auto dir = nm::test::scratchDir();
+    nm::Image env(32, 16, 3, 0.0f);
+    for (int i = 0; i < 32 * 16; ++i) env.pixels[i * 3] = 1.0f;
+    nm::writeImage(dir / "red.exr", env);
+    const auto out = dir / "env.png", sky = dir / "sky.png";
+    ASSERT_EQ(runNmkit(fmt::format("render --effect bent-normal --environment '{}' --size 128x96 -o '{}'",
+                                   (dir / "red.exr").string(), out.string()),
+                       dir)
+                  .status,
+              0);
+    ASSERT_EQ(runNmkit(fmt::format("render --effect bent-normal --size 128x96 -o '{}'", sky.string()), dir).status, 0);
+    const nm::Image red = nm::readImage(out), blue = nm::readImage(sky);
+    double redMinusBlue = 0, skyBlueMinusRed = 0;
+    for (std::size_t i = 0; i < red.pixels.size(); i += 3) {
+        redMinusBlue += red.pixels[i] - red.pixels[i + 2];
+        skyBlueMinusRed += blue.pixels[i + 2] - blue.pixels[i];
+    }
+    EXPECT_GT(redMinusBlue / (128 * 96), 0.05);
+    EXPECT_GT(skyBlueMinusRed / (128 * 96), 0.0) << "the procedural sky is blue";
+}
+
+TEST(RenderCliEffects, RendersTheBuiltInSceneWithTheMapsTheEffectNeeds) {
+    // Each CLI run builds the procedural maps (~1 s under load): two effects stand for the rest,
+    // which the in-process goldens cover.
+    auto dir = nm::test::scratchDir();
+    for (const char* effect : {"tangent-space", "detail"}) {
+        const auto out = dir / fmt::format("{}.png", effect);
+        const CliResult r = runNmkit(fmt::format("render --effect {} --detail-tiles 4 --size 64x48 -o '{}'", effect, out.string()), dir);
+        EXPECT_EQ(r.status, 0) << effect << "\n" << r.stderrText;
+        EXPECT_TRUE(std::filesystem::exists(out)) << effect;
+    }
+}
