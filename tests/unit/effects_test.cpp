@@ -586,3 +586,15 @@ TEST(RenderCliEffects, RendersTheBuiltInSceneWithTheMapsTheEffectNeeds) {
         EXPECT_TRUE(std::filesystem::exists(out)) << effect;
     }
 }
+
+TEST(EffectVariants, VariantRendersLikeTheHandWrittenShaderTheBenchComparesWith) {
+    // bench_render times the two against each other; they must compute the same image.
+    const auto scene = ringWith({"tangent-normal-map", "detail-map", "occlusion-map"});
+    nm::render::Renderer renderer(context(), std::filesystem::path(NMKIT_TESTS_DIR) / "../bench/handwritten");
+    renderer.setMesh(scene.mesh);
+    nm::render::bindMaterial(renderer, scene);
+    renderer.setEffectForMaterial("handwritten");
+    const nm::Image handWritten = renderer.renderImage(ringCamera(scene), {});
+    const auto d = nm::test::compareImages(render(scene, "detail"), handWritten, {1, 0.0, 0.01});
+    EXPECT_LE(d.maxChannelDiff, 1) << d.summary();
+}

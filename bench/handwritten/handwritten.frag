@@ -1,0 +1,33 @@
+in vec2 vUv;
+in vec3 vNormal;
+in vec4 vTangent;
+in vec3 vToEye;
+in float vEyeDistance;
+uniform sampler2D uNormalMap;
+uniform sampler2D uDetailMap;
+uniform sampler2D uOcclusionMap;
+uniform vec3 uLightDirObject;
+uniform vec3 uAmbient;
+uniform vec3 uDiffuse;
+uniform vec3 uSpecular;
+uniform float uShininess;
+uniform float uDetailTiles;
+uniform vec2 uDetailFade;
+out vec4 fragColor;
+void main() {
+    vec3 base = texture(uNormalMap, vUv).rgb * 2.0 - 1.0;
+    float w = 1.0 - smoothstep(uDetailFade.x, uDetailFade.y, vEyeDistance);
+    vec3 detail = mix(vec3(0.0, 0.0, 1.0), texture(uDetailMap, vUv * uDetailTiles).rgb * 2.0 - 1.0, w);
+    vec3 t = base + vec3(0.0, 0.0, 1.0);
+    vec3 u = detail * vec3(-1.0, -1.0, 1.0);
+    vec3 n = normalize(t * dot(t, u) / t.z - u);
+    vec3 N = normalize(vNormal);
+    vec3 T = normalize(vTangent.xyz);
+    vec3 B = (vTangent.w < 0.0 ? -1.0 : 1.0) * cross(N, T);
+    vec3 sn = normalize(mat3(T, B, N) * n);
+    vec3 v = normalize(vToEye);
+    float nDotL = max(dot(sn, uLightDirObject), 0.0);
+    vec3 color = uDiffuse * (uAmbient * texture(uOcclusionMap, vUv).r + vec3(nDotL));
+    if (nDotL > 0.0) color += uSpecular * pow(max(dot(sn, normalize(uLightDirObject + v)), 0.0), uShininess);
+    fragColor = vec4(color, 1.0);
+}
