@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "geometry/procedural.h"
+#include "geometry/tangent_frames.h"
 #include "gl/context.h"
 #include "render/renderer.h"
 #include "render/scene.h"
@@ -597,4 +598,50 @@ TEST(EffectVariants, VariantRendersLikeTheHandWrittenShaderTheBenchComparesWith)
     const nm::Image handWritten = renderer.renderImage(ringCamera(scene), {});
     const auto d = nm::test::compareImages(render(scene, "detail"), handWritten, {1, 0.0, 0.01});
     EXPECT_LE(d.maxChannelDiff, 1) << d.summary();
+}
+
+TEST(TangentSpace, NoSeamOnMirroredUvs) {
+    // Two quads side by side; the right one's uvs mirror the left's about the shared edge (u = 1 there),
+    // and the seam vertices are shared, so computeTangentFrames must split them by handedness. The
+    // scene is mirror-symmetric about x = 0 (camera on the axis, light in the y-z plane), so a
+    // correct frame gives a mirror-symmetric image; a wrong sign on either side breaks it.
+    nm::Mesh m;
+    m.positions = {{-1, -1, 0}, {0, -1, 0}, {0, 1, 0}, {-1, 1, 0}, {1, -1, 0}, {1, 1, 0}};
+    m.normals.assign(6, {0, 0, 1});
+    m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0, 0}, {0, 1}};
+    m.indices = {0, 1, 2, 0, 2, 3, 1, 4, 5, 1, 5, 2};
+    nm::computeTangentFrames(m);
+    nm::Image map(64, 64, 3);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) {
+            const double u = (x + 0.5) / 64, v = 1.0 - (y + 0.5) / 64;
+            const glm::vec3 n = glm::normalize(glm::vec3(0.5 * std::sin(8 * std::numbers::pi * u),
+                                                         0.4 * std::cos(6 * std::numbers::pi * v), 1.0));
+            for (int c = 0; c < 3; ++c) map.at(x, y)[c] = n[c] * 0.5f + 0.5f;
+        }
+    nm::render::Lighting lighting;
+    lighting.toLightView = {0.0f, 0.5f, 0.8f};
+    auto asymmetry = [&](const nm::Mesh& mesh, const char* effect) {
+        nm::render::Renderer renderer(context());
+        renderer.setMesh(mesh);
+        renderer.setTexture("tangent-normal-map", map);
+        renderer.setEffectForMaterial(effect);
+        const nm::Image image = renderer.renderImage(nm::render::Camera{}, lighting);
+        float worst = 0, spread = 0;
+        for (int y = 0; y < kHeight; ++y)
+            for (int x = 0; x < kWidth / 2; ++x)
+                for (int c = 0; c < 3; ++c) {
+                    worst = std::max(worst, std::abs(image.at(x, y)[c] - image.at(kWidth - 1 - x, y)[c]));
+                    spread = std::max(spread, std::abs(image.at(x, y)[c] - image.at(kWidth / 2, kHeight / 2)[c]));
+                }
+        EXPECT_GT(spread, 0.1f) << effect << ": the map should show";
+        return worst * 255;
+    };
+    for (const char* effect : {"tangent-space", "tangent-space-pixel"})
+        EXPECT_LE(asymmetry(m, effect), 2.0f) << effect;
+    // The check can fail: the right half with the left half's handedness is visibly wrong.
+    nm::Mesh wrong = m;
+    for (auto& t : wrong.tangents) t = glm::vec4(1, 0, 0, 1);
+    for (auto& b : wrong.binormals) b = glm::vec3(0, 1, 0);
+    EXPECT_GT(asymmetry(wrong, "tangent-space-pixel"), 20.0f);
 }
