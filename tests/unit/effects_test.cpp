@@ -9,7 +9,9 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include "bake/baker.h"
 #include "core/error.h"
+#include "io/mesh_io.h"
 #include "geometry/procedural.h"
 #include "geometry/tangent_frames.h"
 #include "gl/context.h"
@@ -644,4 +646,34 @@ TEST(TangentSpace, NoSeamOnMirroredUvs) {
     for (auto& t : wrong.tangents) t = glm::vec4(1, 0, 0, 1);
     for (auto& b : wrong.binormals) b = glm::vec3(0, 1, 0);
     EXPECT_GT(asymmetry(wrong, "tangent-space-pixel"), 20.0f);
+}
+
+TEST(TangentSpace, AgreesWithObjectSpaceOnMapsBakedFromTheSameHighPoly) {
+    // The xatlas-unwrapped low bunny (half its charts mirrored) baked from the 69k-triangle scan in
+    // both spaces at 256x256, rendered with each path. Measured (256x192, llvmpipe): per-vertex light
+    // mean 0.35/255, PSNR 41.7 dB; per-pixel TBN 0.33/255, 41.8 dB (512 maps at 512x384 through nmkit
+    // render: 46.1 / 47.4 dB). Most of it is at silhouettes and chart borders, where the two maps'
+    // filtered texels differ.
+    NMKIT_REQUIRE_SHARED("models/bunny-low-4800.obj");
+    NMKIT_REQUIRE_SHARED("models/stanford-bunny.obj");
+    nm::render::Scene scene;
+    scene.mesh = nm::readMesh(nm::test::sharedData("models/bunny-low-4800.obj"));
+    nm::computeTangentFrames(scene.mesh);
+    const nm::Mesh high = nm::readMesh(nm::test::sharedData("models/stanford-bunny.obj"));
+    nm::bake::Settings settings;
+    settings.width = settings.height = 256;
+    const auto tangent = nm::bake::bake(scene.mesh, high, settings);
+    settings.space = nm::bake::Space::Object;
+    const auto object = nm::bake::bake(scene.mesh, high, settings);
+    scene.tangentNormalMap = nm::bake::encodeVectors(tangent.normals, tangent.coverage, {0.5f, 0.5f, 1.0f});
+    scene.normalMap = nm::bake::encodeVectors(object.normals, object.coverage, {0.5f, 0.5f, 0.5f});
+    scene.defaultYawDeg = 30, scene.defaultPitchDeg = 15;
+    const nm::Image reference = render(scene, "object-space");
+    const nm::Image perVertex = render(scene, "tangent-space"), perPixel = render(scene, "tangent-space-pixel");
+    const auto dv = nm::test::compareImages(perVertex, reference, {}), dp = nm::test::compareImages(perPixel, reference, {});
+    std::printf("baked bunny, tangent-space vs object-space: %s, PSNR %.2f dB\n", dv.summary().c_str(), psnr(perVertex, reference));
+    std::printf("baked bunny, tangent-space-pixel vs object-space: %s, PSNR %.2f dB\n", dp.summary().c_str(), psnr(perPixel, reference));
+    EXPECT_LT(dv.meanAbsDiff, 0.5);
+    EXPECT_LT(dp.meanAbsDiff, 0.45);
+    EXPECT_GT(psnr(perPixel, reference), 39.0);
 }
