@@ -8,7 +8,7 @@
 //   summary TEXT...
 //   glsl 330                                  GLSL version of the prelude (default 330)
 //   stage vertex|fragment FILE [FILE...]      sources concatenated in order (shared code first)
-//   feature NAME on|off [when ROLE...]         a #define the variant may switch (default given); with
+//   feature NAME on|off [when ROLE...]        a #define the variant may switch (default given); with
 //                                             'when', a material turns it on exactly when it has every
 //                                             listed map role (featuresForMaterial)
 //   attribute position|normal|uv|tangent|binormal [if FEATURE]
