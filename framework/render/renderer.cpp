@@ -122,6 +122,7 @@ struct Renderer::Impl {
     ShIrradiance environment = proceduralSkyIrradiance();
     std::map<std::string, std::unique_ptr<Program>> programs;  // variant key -> program
     Program* current = nullptr;
+    std::vector<std::string> boundRoles;
     std::map<std::string, std::vector<float>> overrides;
 
     Impl(gl::Context& c, std::filesystem::path dir) : context(c), gl(c.gl()), effectsDir(std::move(dir)) {}
@@ -356,6 +357,8 @@ std::vector<Attribute> Renderer::uploadedAttributes() const {
     return result;
 }
 
+std::vector<std::string> Renderer::boundTextureRoles() const { return impl_->boundRoles; }
+
 std::size_t Renderer::compiledVariantCount() const { return impl_->programs.size(); }
 
 void Renderer::setParameter(const std::string& uniform, std::vector<float> value) {
@@ -440,7 +443,9 @@ void Renderer::render(const Camera& camera, const Lighting& lighting) {
         auto it = r.overrides.find(param.uniform);
         r.setUniform(p.parameterLocations[i], it != r.overrides.end() ? it->second : param.defaults, param.components);
     }
+    r.boundRoles.clear();
     for (std::size_t unit = 0; unit < p.textures.size(); ++unit) {
+        r.boundRoles.push_back(p.textures[unit].role);
         gl.ActiveTexture(GL_TEXTURE0 + static_cast<GLenum>(unit));
         gl.BindTexture(GL_TEXTURE_2D, r.textures.at(p.textures[unit].role));
         if (p.textureLocations[unit] >= 0) gl.Uniform1i(p.textureLocations[unit], static_cast<GLint>(unit));

@@ -66,6 +66,8 @@ public:
     std::vector<std::string> activeUniforms() const;
     // Vertex attributes uploaded to buffers so far, and those the current vertex array enables.
     std::vector<Attribute> uploadedAttributes() const;
+    // Texture roles the last render() bound, in texture-unit order (only what the variant samples).
+    std::vector<std::string> boundTextureRoles() const;
     // How many variants have been compiled (each once).
     std::size_t compiledVariantCount() const;
 

@@ -350,6 +350,21 @@ TEST(EffectVariants, MaterialTurnsOnOnlyTheFeaturesItsMapsFeed) {
     EXPECT_EQ(std::count(occluded.begin(), occluded.end(), "uShIrradiance"), 0);
 }
 
+TEST(EffectVariants, OnlySampledTexturesAreBound) {
+    // Every map is in the material; the plain per-pixel variant binds only the normal map.
+    nm::render::Renderer renderer(context());
+    renderer.setMesh(ring().mesh);
+    nm::render::bindMaterial(renderer, ring());
+    const std::set<std::string> plain{"PER_PIXEL_TBN", "SPECULAR"};
+    renderer.setEffect("tangent-space-pixel", &plain);
+    renderer.render(ringCamera(ring()), {});
+    EXPECT_EQ(renderer.boundTextureRoles(), std::vector<std::string>{"tangent-normal-map"});
+    renderer.setEffectForMaterial("bent-normal");
+    renderer.render(ringCamera(ring()), {});
+    EXPECT_EQ(renderer.boundTextureRoles(),
+              (std::vector<std::string>{"tangent-normal-map", "detail-map", "occlusion-map", "bent-normal-map"}));
+}
+
 TEST(EffectVariants, EachVariantCompilesOnce) {
     nm::render::Renderer renderer(context());
     renderer.setMesh(ring().mesh);
