@@ -404,16 +404,63 @@ void Renderer::checkInputs() const {
 
 void Renderer::render(const Camera& camera, const Lighting& lighting) {
     checkInputs();
+    impl_->context.makeCurrent();
+    impl_->context.bindDrawTarget();
+    draw(camera, lighting, impl_->context.width(), impl_->context.height(),
+         glm::vec4(lighting.background, 1.0f));
+}
+
+Image Renderer::renderToTarget(const Camera& camera, const Lighting& lighting, int width, int height) {
+    if (width < 1 || height < 1) throw Error(fmt::format("render target: bad size {}x{}", width, height));
+    checkInputs();
+    Impl& r = *impl_;
+    const auto& gl = r.gl;
+    r.context.makeCurrent();
+    GLuint renderbuffers[2] = {0, 0}, framebuffer = 0;
+    gl.GenRenderbuffers(2, renderbuffers);
+    gl.BindRenderbuffer(GL_RENDERBUFFER, renderbuffers[0]);
+    gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, 0, GL_RGBA32F, width, height);
+    gl.BindRenderbuffer(GL_RENDERBUFFER, renderbuffers[1]);
+    gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, 0, GL_DEPTH_COMPONENT24, width, height);
+    gl.GenFramebuffers(1, &framebuffer);
+    gl.BindFramebuffer(GL_FRAMEBUFFER, framebuffer);
+    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, renderbuffers[0]);
+    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, renderbuffers[1]);
+    auto release = [&] {
+        gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
+        gl.DeleteFramebuffers(1, &framebuffer);
+        gl.DeleteRenderbuffers(2, renderbuffers);
+    };
+    Image image(width, height, 4);
+    try {
+        if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+            throw Error(fmt::format("render target {}x{}: float framebuffer incomplete", width, height));
+        draw(camera, lighting, width, height, glm::vec4(0.0f));
+        std::vector<float> rows(image.pixels.size());
+        gl.BindFramebuffer(GL_READ_FRAMEBUFFER, framebuffer);
+        gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
+        gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+        gl.ReadPixels(0, 0, width, height, GL_RGBA, GL_FLOAT, rows.data());
+        // GL rows are bottom-up.
+        const std::size_t rowValues = static_cast<std::size_t>(width) * 4;
+        for (int y = 0; y < height; ++y)
+            std::copy_n(rows.data() + (height - 1 - y) * rowValues, rowValues, image.at(0, y));
+    } catch (...) {
+        release();
+        throw;
+    }
+    release();
+    return image;
+}
+
+void Renderer::draw(const Camera& camera, const Lighting& lighting, int w, int h, const glm::vec4& clear) {
     Impl& r = *impl_;
     const auto& gl = r.gl;
     Program& p = *r.current;
-    r.context.makeCurrent();
-    r.context.bindDrawTarget();
-    const int w = r.context.width(), h = r.context.height();
     gl.Viewport(0, 0, w, h);
     gl.Enable(GL_DEPTH_TEST);
     gl.DepthFunc(GL_LESS);
-    gl.ClearColor(lighting.background.x, lighting.background.y, lighting.background.z, 1.0f);
+    gl.ClearColor(clear.x, clear.y, clear.z, clear.w);
     gl.ClearDepth(1.0);
     gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
 

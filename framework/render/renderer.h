@@ -81,8 +81,14 @@ public:
     void render(const Camera& camera, const Lighting& lighting);
     // render() then Context::readback() (RGBA, row 0 on top).
     Image renderImage(const Camera& camera, const Lighting& lighting);
+    // Render to texture: draws the current variant into a float RGBA target of its own (width x
+    // height, cleared to 0 including alpha, no multisampling) and returns it (row 0 on top). For
+    // passes such as the subsurface effect's uv-layout passes, whose vertex stage places triangles
+    // by uv; the context's framebuffer is left alone.
+    Image renderToTarget(const Camera& camera, const Lighting& lighting, int width, int height);
 
 private:
+    void draw(const Camera& camera, const Lighting& lighting, int width, int height, const glm::vec4& clear);
     struct Impl;
     std::unique_ptr<Impl> impl_;
     glm::mat4 model_{1.0f};

@@ -17,6 +17,7 @@
 #include "io/mesh_io.h"
 #include "render/renderer.h"
 #include "render/scene.h"
+#include "render/subsurface.h"
 
 namespace {
 
@@ -52,7 +53,7 @@ nm::ArgParser makeParser(const char* program, const char* summary, RenderOptions
         .option("--env", "IMG", "same as --environment", [&](const std::string& v) { o.environment = v; })
         .option("--effect", "NAME",
                 "effect from effects/ (gouraud, object-space, tangent-space, tangent-space-pixel, detail, occlusion, "
-                "bent-normal; default: object-space with a map)",
+                "bent-normal, subsurface; default: object-space with a map)",
                 [&](const std::string& v) { o.effect = v; })
         .option("--size", "WxH", "image size in pixels (default 1024x768)",
                 [&](const std::string& v) { nm::parseSize("--size", v, o.width, o.height); })
@@ -159,7 +160,7 @@ int renderWith(RenderOptions& o) {
     const auto effect = nm::render::loadEffect(nm::render::defaultEffectsDir(), effectName);
     const auto roles = materialRoles(scene);
     for (const auto& t : effect.texturesFor(effect.featuresForMaterial(roles)))
-        if (!roles.count(t.role))
+        if (!roles.count(t.role) && t.role != "subsurface-vertex-light")  // the subsurface passes make it
             throw nm::Error(fmt::format("effect '{}' needs {}: pass {}", effectName, describeRole(t.role), optionFor(t.role)));
     for (const auto& anyOf : effect.needs)
         if (std::none_of(anyOf.begin(), anyOf.end(), [&](const auto& r) { return roles.count(r) > 0; }))
@@ -183,14 +184,21 @@ int renderWith(RenderOptions& o) {
     nm::render::bindMaterial(renderer, scene);
     renderer.setEffectForMaterial(effectName);
     if (o.detailTiles && renderer.features().count("DETAIL_MAP")) renderer.setParameter("uDetailTiles", {*o.detailTiles});
+    const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
+    const auto camera = nm::render::Camera::fit(scene.mesh, aspect, o.yaw.value_or(scene.defaultYawDeg),
+                                                o.pitch.value_or(scene.defaultPitchDeg));
+    if (effectName == "subsurface") {
+        if (!scene.mesh.hasUvs())
+            throw nm::Error(fmt::format("{}: effect 'subsurface' draws the mesh into its uv layout, and the mesh has no uvs",
+                                        scene.name));
+        const nm::render::SubsurfaceTransfer transfer(renderer, scene.mesh);
+        nm::render::prepareSubsurface(renderer, transfer, camera, o.lighting);
+    }
     try {
         renderer.checkInputs();
     } catch (const nm::Error& e) {
         throw nm::Error(fmt::format("{}: {}", scene.name, e.what()));
     }
-    const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
-    const auto camera = nm::render::Camera::fit(scene.mesh, aspect, o.yaw.value_or(scene.defaultYawDeg),
-                                                    o.pitch.value_or(scene.defaultPitchDeg));
     nm::Image rgba = renderer.renderImage(camera, o.lighting);
     nm::Image rgb(rgba.width, rgba.height, 3);
     for (std::size_t i = 0, n = static_cast<std::size_t>(rgba.width) * rgba.height; i < n; ++i)
