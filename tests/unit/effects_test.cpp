@@ -18,6 +18,7 @@
 #include "render/renderer.h"
 #include "render/scene.h"
 #include "render/sh_irradiance.h"
+#include "render/subsurface.h"
 #include "support/image_compare.h"
 #include "support/test_data.h"
 
@@ -691,4 +692,76 @@ TEST(TangentSpace, AgreesWithObjectSpaceOnMapsBakedFromTheSameHighPoly) {
     EXPECT_LT(dv.meanAbsDiff, 0.5);
     EXPECT_LT(dp.meanAbsDiff, 0.45);
     EXPECT_GT(psnr(perPixel, reference), 39.0);
+}
+
+// --- texture-space subsurface scattering ------------------------------------------------------------
+
+namespace {
+
+// A (n+1)^2-vertex grid over [-1,1]^2 at z = 0 facing +Z, uv = (x+1)/2, (y+1)/2.
+nm::Mesh gridQuad(int n) {
+    nm::Mesh m;
+    for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) {
+            const float u = float(i) / n, v = float(j) / n;
+            m.positions.emplace_back(u * 2 - 1, v * 2 - 1, 0.0f);
+            m.normals.emplace_back(0, 0, 1);
+            m.uvs.emplace_back(u, v);
+        }
+    auto at = [&](int i, int j) { return static_cast<std::uint32_t>(j * (n + 1) + i); };
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+            m.indices.insert(m.indices.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    return m;
+}
+
+}  // namespace
+
+TEST(Subsurface, UniformLightScattersToAlbedoTimesLight) {
+    const nm::Mesh quad = gridQuad(4);
+    nm::render::Renderer renderer(context());
+    renderer.setMesh(quad);
+    const nm::render::SubsurfaceTransfer transfer(renderer, quad);
+    EXPECT_GT(transfer.sampleCount(), 3000u) << "the quad covers most of the 64x64 layout";
+    // The light pass on the flat quad: every texel gets N.L of the default light.
+    renderer.setEffect("subsurface-layout", &noFeatures);
+    const nm::Image light = renderer.renderToTarget(nm::render::Camera{}, {}, 64, 64);
+    const float nDotL = glm::normalize(nm::render::Lighting{}.toLightView).z;
+    EXPECT_NEAR(light.at(32, 32)[0], nDotL, 1e-5);
+    EXPECT_EQ(light.at(32, 32)[3], 1.0f);
+    const nm::Image perVertex = transfer.gather(light);
+    ASSERT_EQ(perVertex.width, 25);
+    const glm::vec3 albedo = transfer.settings().albedo;
+    for (int v = 0; v < 25; ++v)
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(perVertex.pixels[v * 3 + c], albedo[c] * nDotL, 1e-4) << v;
+}
+
+TEST(Subsurface, LightSpreadsAboutOneMeanFreePathPastAShadowEdge) {
+    // Light on the left half of the layout only: the centre column, on the edge, gets half; a vertex
+    // 0.5 (over three mean free paths) into the dark gets almost nothing; deep in the light, all of it.
+    const nm::Mesh quad = gridQuad(4);
+    nm::render::Renderer renderer(context());
+    renderer.setMesh(quad);
+    const nm::render::SubsurfaceTransfer transfer(renderer, quad);
+    nm::Image light(64, 64, 4, 1.0f);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 32; x < 64; ++x) light.at(x, y)[0] = light.at(x, y)[1] = light.at(x, y)[2] = 0.0f;
+    const nm::Image perVertex = transfer.gather(light);
+    const float albedo = transfer.settings().albedo.x;
+    auto red = [&](int i, int j) { return perVertex.pixels[(j * 5 + i) * 3] / albedo; };
+    EXPECT_NEAR(red(2, 2), 0.5f, 0.03f);
+    EXPECT_LT(red(3, 2), 0.05f);
+    EXPECT_GT(red(1, 2), 0.95f);
+    EXPECT_GT(red(3, 2), 0.0f) << "some light does cross";
+}
+
+TEST(RenderGolden, DefaultSceneSubsurface) {
+    const nm::render::Scene& scene = ring();
+    nm::render::Renderer renderer(context());
+    renderer.setMesh(scene.mesh);
+    const nm::render::SubsurfaceTransfer transfer(renderer, scene.mesh);
+    nm::render::prepareSubsurface(renderer, transfer, ringCamera(scene), {});
+    EXPECT_EQ(renderer.effect().name, "subsurface");
+    EXPECT_TRUE(nm::test::matchesGolden(renderer.renderImage(ringCamera(scene), {}), "default-scene-subsurface",
+                                        kGoldenTolerance));
 }
