@@ -17,6 +17,7 @@
 #include "io/mesh_io.h"
 #include "render/renderer.h"
 #include "render/scene.h"
+#include "render/subsurface.h"
 
 namespace {
 
@@ -141,6 +142,26 @@ void BM_NoUnusedMaps(benchmark::State& s) {
     renderMaterial(s, ringWith({"tangent-normal-map"}), "tangent-space-pixel");
 }
 
+// Per frame: uv-layout light pass, read back, per-vertex gather, upload, final pass.
+void BM_RingSubsurface(benchmark::State& state) {
+    const nm::render::Scene& scene = *defaultScene();
+    nm::gl::Context& gl = context(static_cast<int>(state.range(0)));
+    nm::render::Renderer renderer(gl);
+    renderer.setMesh(scene.mesh);
+    const nm::render::SubsurfaceTransfer transfer(renderer, scene.mesh);
+    const auto camera = nm::render::Camera::fit(scene.mesh, float(kWidth) / kHeight, scene.defaultYawDeg,
+                                                scene.defaultPitchDeg);
+    nm::render::prepareSubsurface(renderer, transfer, camera, {});
+    renderer.render(camera, {});
+    gl.present();
+    for (auto _ : state) {
+        nm::render::prepareSubsurface(renderer, transfer, camera, {});
+        renderer.render(camera, {});
+        gl.present();
+    }
+    state.counters["samples"] = static_cast<double>(transfer.sampleCount());
+}
+
 void BM_CarGouraud(benchmark::State& s) { renderFrames(s, carScene(), "gouraud"); }
 void BM_CarObjectSpace(benchmark::State& s) { renderFrames(s, carScene(), "object-space"); }
 void BM_DefaultSceneGouraud(benchmark::State& s) { renderFrames(s, defaultScene(), "gouraud"); }
@@ -159,6 +180,7 @@ BENCHMARK(BM_RingTangentSpacePixel)->Arg(1)->Unit(benchmark::kMillisecond)->UseR
 BENCHMARK(BM_RingDetail)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RingOcclusion)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RingBentNormal)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RingSubsurface)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_VariantDetailOcclusion)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_HandWrittenDetailOcclusion)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_UnusedFeaturesOff)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
