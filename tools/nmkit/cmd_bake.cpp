@@ -35,6 +35,10 @@ nm::bake::HitRule parseRule(const std::string& text) {
 }
 
 void printProgress(double fraction) {
+    static int lastPercent = -1;  // redraw only when the number changes
+    const int percent = static_cast<int>(fraction * 100.0);
+    if (percent == lastPercent) return;
+    lastPercent = percent;
     const int width = 40, filled = static_cast<int>(fraction * width);
     std::fprintf(stderr, "\rbaking [%s%s] %3d%%", std::string(static_cast<std::size_t>(filled), '#').c_str(),
                  std::string(static_cast<std::size_t>(width - filled), ' ').c_str(), static_cast<int>(fraction * 100.0));
