@@ -7,6 +7,9 @@
 #include <gtest/gtest.h>
 
 #include "bake/baker.h"
+#include "bake/uv_raster.h"
+#include "geometry/tangent_frames.h"
+#include "io/mesh_io.h"
 #include "bake_meshes.h"
 #include "io/image.h"
 #include "support/test_data.h"
@@ -132,4 +135,43 @@ TEST(BakeAccuracy, MirroredTangentFrameDecodesThroughItsFrame) {
             worst = std::max(worst, nm::test::angleDegrees(object, truth));
         }
     EXPECT_LT(worst, 0.2);
+}
+
+// On the bunny (mirrored charts, seams): the tangent-space map decoded the way a renderer does it,
+// normalize(T * r + B * g + N * b) with the frames nm::computeTangentFrames gives, is the object-space map.
+TEST(BakeAccuracy, TangentMapDecodesToTheObjectMapOnTheBunny) {
+    NMKIT_REQUIRE_SHARED("models/bunny-low-4800.obj");
+    nm::Mesh low = nm::readMesh(nm::test::sharedData("models/bunny-low-4800.obj"));
+    const nm::Mesh high = nm::readMesh(nm::test::sharedData("models/stanford-bunny.obj"));
+    nm::computeTangentFrames(low);
+    nm::bake::Settings s;
+    s.width = s.height = 256;
+    s.dilate = 0;
+    s.space = nm::bake::Space::Object;
+    const nm::bake::Maps object = nm::bake::bake(low, high, s);
+    s.space = nm::bake::Space::Tangent;
+    const nm::bake::Maps tangent = nm::bake::bake(low, high, s);
+    const nm::bake::UvRaster raster = nm::bake::rasterizeUvs(low, 256, 256);
+    std::vector<double> errors;
+    for (int y = 0; y < 256; ++y)
+        for (int x = 0; x < 256; ++x) {
+            const nm::bake::TexelOwner& o = raster.at(x, y);
+            if (o.triangle < 0 || !object.coverage[static_cast<std::size_t>(y) * 256 + x]) continue;
+            const std::uint32_t* i = &low.indices[3 * static_cast<std::size_t>(o.triangle)];
+            glm::vec3 t(0.0f), b(0.0f), n(0.0f);
+            for (int k = 0; k < 3; ++k) {
+                t += o.barycentrics[k] * glm::vec3(low.tangents[i[k]]);
+                b += o.barycentrics[k] * low.binormals[i[k]];
+                n += o.barycentrics[k] * low.normals[i[k]];
+            }
+            const float* m = tangent.normals.at(x, y);
+            const glm::vec3 decoded = t * m[0] + b * m[1] + glm::normalize(n) * m[2];
+            const float* w = object.normals.at(x, y);
+            errors.push_back(nm::test::angleDegrees(decoded, glm::vec3(w[0], w[1], w[2])));
+        }
+    ASSERT_GT(errors.size(), 30000u);
+    std::sort(errors.begin(), errors.end());
+    // Float rounding of the 3x3 inverse only; it grows where T and B are nearly parallel.
+    EXPECT_LT(errors[errors.size() * 99 / 100], 0.05);
+    EXPECT_LT(errors.back(), 0.5);
 }
