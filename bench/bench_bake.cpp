@@ -97,7 +97,7 @@ void trace16(RTCScene scene, const BareRays& rays, float sign, const std::vector
              std::vector<std::uint32_t>& prim) {
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
-    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;  // as the baker (coherent packets leak)
     const std::size_t n = rays.origin.size();
     t.assign(n, INFINITY);
     prim.assign(n, 0);

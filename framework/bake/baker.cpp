@@ -88,7 +88,9 @@ struct RayAnswer {
 void intersectPackets(RTCScene scene, const RayQuery* queries, std::size_t count, RayAnswer* answers) {
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
-    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    // Not COHERENT: Embree 3.13's coherent packet traversal let rays slip through a closed mesh
+    // (BakeSphere test); the incoherent path finds every hit single rays find.
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
     RTCRayHit16 packet;
     alignas(64) int valid[16];
     for (std::size_t first = 0; first < count; first += 16) {
