@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include "geometry/mikktspace_tangents.h"
 #include "io/nmf.h"
 #include "io/obj.h"
 #include "support/test_data.h"
@@ -87,6 +88,29 @@ TEST(Convert, ObjToObjIsExact) {
     ToolRun again = nmkit(fmt::format("convert {} {}", quote(dir / "framed.obj"), quote(dir / "again.obj")), dir);
     ASSERT_EQ(again.exitCode, 0) << again.output;
     EXPECT_EQ(bytesOf(dir / "again.obj"), bytesOf(dir / "framed.obj"));
+}
+
+TEST(Convert, MikkTSpaceModeWritesMikkTSpaceFrames) {
+    NMKIT_REQUIRE_SHARED("models/bunny-low-4800.obj");
+    const auto source = nm::test::sharedData("models/bunny-low-4800.obj");
+    const auto dir = nm::test::scratchDir();
+    ToolRun run =
+        nmkit(fmt::format("convert {} {} --tangents mikktspace", quote(source), quote(dir / "mikk.obj")), dir);
+    ASSERT_EQ(run.exitCode, 0) << run.output;
+    nm::Mesh expected = nm::readObj(source);
+    nm::computeMikkTSpaceTangents(expected);
+    const nm::Mesh written = nm::readObj(dir / "mikk.obj");
+    ASSERT_EQ(written.indices.size(), expected.indices.size());
+    // Per corner: the OBJ writer renumbers vertices in first-use order.
+    for (std::size_t i = 0; i < written.indices.size(); ++i) {
+        const glm::vec4 got = written.tangents[written.indices[i]], want = expected.tangents[expected.indices[i]];
+        ASSERT_LT(glm::length(glm::vec3(got) - glm::vec3(want)), 1e-6f) << "corner " << i;
+        ASSERT_EQ(got.w, want.w) << "corner " << i;
+    }
+    ToolRun bad = nmkit(fmt::format("convert {} {} --tangents lengyel", quote(source), quote(dir / "x.obj")), dir);
+    EXPECT_NE(bad.exitCode, 0);
+    EXPECT_NE(bad.output.find("expected nmkit or mikktspace"), std::string::npos) << bad.output;
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.obj"));
 }
 
 TEST(Convert, ComputesMissingNormals) {

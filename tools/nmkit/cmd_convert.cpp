@@ -1,4 +1,4 @@
-// nmkit convert: mesh format conversion by extension (.nmf, .obj). Writing OBJ adds ATI-style `vx`
+// nmkit convert: mesh format conversion by extension (.nmf, .obj, .ply, .gltf, .glb). Writing OBJ adds ATI-style `vx`
 // tangent frames (as ATI's converter did) unless --no-tangents.
 #include <cstdio>
 #include <string>
@@ -7,6 +7,7 @@
 #include "core/args.h"
 #include "core/error.h"
 #include "core/path_util.h"
+#include "geometry/mikktspace_tangents.h"
 #include "geometry/normals.h"
 #include "geometry/tangent_frames.h"
 #include "io/mesh_io.h"
@@ -14,15 +15,24 @@
 static int run(int argc, char** argv) {
     std::string input, output;
     bool noTangents = false;
+    std::string tangents = "nmkit";
     nm::ArgParser args(argv[0],
-                       "Converts a mesh between formats chosen by extension (.nmf, .obj). Missing normals are\n"
+                       "Converts a mesh between formats chosen by extension (.nmf, .obj, .ply, .gltf, .glb). Missing normals are\n"
                        "computed (area-weighted, smooth). An .obj output gets 'vx' tangent frames (normal,\n"
                        "binormal, tangent) computed from the uvs, or kept when the input already has them; a\n"
                        "mesh without uvs is written with plain 'vn' normals. NMF keeps no tangent frames.\n"
                        "The output is written only when the conversion succeeds.");
-    args.positional("IN", "input mesh (.nmf or .obj)", &input)
-        .positional("OUT", "output mesh (.nmf or .obj)", &output)
-        .flag("--no-tangents", "write OBJ with 'vn' normals and no 'vx' frames", &noTangents);
+    args.positional("IN", "input mesh (.nmf, .obj, .ply, .gltf, .glb)", &input)
+        .positional("OUT", "output mesh (.nmf, .obj, .ply, .gltf, .glb)", &output)
+        .flag("--no-tangents", "write OBJ with 'vn' normals and no 'vx' frames", &noTangents)
+        .option("--tangents", "nmkit|mikktspace",
+                "how frames are computed: nmkit (ATI-style, per welded vertex; default) or mikktspace\n"
+                "                           (glTF / Blender / Unity convention); recomputes frames the input has",
+                [&](const std::string& v) {
+                    if (v != "nmkit" && v != "mikktspace")
+                        throw nm::Error("--tangents: expected nmkit or mikktspace, got '" + v + "'");
+                    tangents = v;
+                });
     if (!args.parse(argc, argv)) return 0;
 
     nm::Mesh mesh = nm::readMesh(input);
@@ -34,9 +44,13 @@ static int run(int argc, char** argv) {
     if (!objOut || noTangents) {
         mesh.tangents.clear();
         mesh.binormals.clear();
-    } else if (!mesh.hasTangentFrames()) {
-        if (mesh.hasUvs()) nm::computeTangentFrames(mesh);
-        else std::fprintf(stderr, "%s: no uvs, so no tangent frames; writing 'vn' normals only\n", input.c_str());
+    } else if (!mesh.hasTangentFrames() || tangents == "mikktspace") {
+        if (!mesh.hasUvs())
+            std::fprintf(stderr, "%s: no uvs, so no tangent frames; writing 'vn' normals only\n", input.c_str());
+        else if (tangents == "mikktspace")
+            nm::computeMikkTSpaceTangents(mesh);
+        else
+            nm::computeTangentFrames(mesh);
     }
     nm::writeMesh(output, mesh);
     std::printf("%s -> %s: %zu vertices, %zu triangles%s\n", input.c_str(), output.c_str(), mesh.vertexCount(),
@@ -44,4 +58,4 @@ static int run(int argc, char** argv) {
     return 0;
 }
 
-NMKIT_COMMAND("convert", "convert meshes between .nmf and .obj (OBJ gets vx tangent frames)", run);
+NMKIT_COMMAND("convert", "convert meshes between formats (OBJ gets vx tangent frames)", run);
