@@ -23,6 +23,8 @@
 #include "render/camera.h"
 #include "render/effect.h"
 #include "render/renderer.h"
+#include "render/sh_irradiance.h"
+#include "render/subsurface.h"
 
 namespace nm::app {
 namespace {
@@ -38,6 +40,8 @@ const glm::vec3 kBackgrounds[] = {render::Lighting{}.background, {0.0f, 0.0f, 0.
 
 // The tangent-space effects' feature for a per-pixel frame (effects/README.md).
 constexpr const char* kPerPixelFrame = "PER_PIXEL_TBN";
+// Made by the subsurface passes each frame, not a map of the scene.
+constexpr const char* kSubsurfaceLight = "subsurface-vertex-light";
 
 enum class Display { Lit, MapView, VertexLit };
 const char* displayName(Display d) {
@@ -79,7 +83,8 @@ bool isImagePath(const std::filesystem::path& p) {
 std::string mapSummary(const std::map<std::string, Image>& maps) {
     if (maps.empty()) return "none";
     std::string s;
-    for (const auto& [role, image] : maps) s += fmt::format("{}{} {}x{}", s.empty() ? "" : ", ", role, image.width, image.height);
+    // One map per line: five roles do not fit on one.
+    for (const auto& [role, image] : maps) s += fmt::format("\n  {} {}x{}", role, image.width, image.height);
     return s;
 }
 
@@ -96,21 +101,28 @@ SceneData SceneData::from(render::Scene scene) {
     SceneData d;
     d.name = std::move(scene.name);
     d.mesh = std::move(scene.mesh);
-    if (scene.normalMap) d.maps["normal-map"] = std::move(*scene.normalMap);
+    const std::pair<const char*, std::optional<Image>*> maps[] = {
+        {"normal-map", &scene.normalMap},       {"tangent-normal-map", &scene.tangentNormalMap},
+        {"detail-map", &scene.detailMap},       {"occlusion-map", &scene.occlusionMap},
+        {"bent-normal-map", &scene.bentNormalMap}};
+    for (const auto& [role, image] : maps)
+        if (*image) d.maps[role] = std::move(**image);
+    d.environment = std::move(scene.environment);
     d.yawDeg = scene.defaultYawDeg;
     d.pitchDeg = scene.defaultPitchDeg;
     return d;
 }
 
 const std::vector<EffectSlot>& effectSlots() {
+    static const std::vector<std::string> extras = {"DETAIL_MAP", "OCCLUSION_MAP", "OCCLUSION_IN_ALPHA"};
     static const std::vector<EffectSlot> slots = {
         {'1', "gouraud", "Gouraud: per-vertex lighting"},
         {'2', "object-space", "object-space normal map"},
-        {'3', "tangent-space", "tangent space, light per vertex (the article)"},
-        {'4', "tangent-space-pixel", "tangent space, per-pixel TBN"},
-        {'5', "detail", "tangent space + tiled detail maps"},
-        {'6', "occlusion", "tangent space + occlusion"},
-        {'7', "bent-normal", "bent normals + diffuse environment"},
+        {'3', "tangent-space", "tangent space, light per vertex (the article)", extras},
+        {'4', "tangent-space-pixel", "tangent space, per-pixel TBN", extras},
+        {'5', "detail", "tangent space + tiled detail maps", {"OCCLUSION_MAP", "OCCLUSION_IN_ALPHA"}},
+        {'6', "occlusion", "tangent space + occlusion", {"DETAIL_MAP"}},
+        {'7', "bent-normal", "bent normals + diffuse environment", {"DETAIL_MAP"}},
         {'8', "subsurface", "texture-space subsurface scattering"},
         {'9', "", "(unbound)"},
     };
@@ -200,6 +212,7 @@ struct Viewer::Impl {
     Window* window = nullptr;  // null when offscreen
     std::unique_ptr<render::Renderer> renderer;
     std::unique_ptr<Overlay> overlay;
+    std::unique_ptr<render::SubsurfaceTransfer> subsurface;  // made when the subsurface effect is first drawn
     std::filesystem::path effectsDir = render::defaultEffectsDir();
 
     std::string effect;             // the chosen effect (1..9)
@@ -280,34 +293,76 @@ struct Viewer::Impl {
             return fmt::format("effect '{}' is not available yet (effects/ has {})", name, list);
         }
         const auto& desc = description(name);
-        const auto variant = desc.resolveFeatures();
+        const auto roles = renderer->materialRoles();
+        const auto variant = desc.featuresForMaterial(roles);
         std::string lacking;
         for (const auto& t : desc.texturesFor(variant))
-            if (!scene.maps.count(t.role)) lacking += (lacking.empty() ? "" : ", ") + t.role;
+            if (!roles.count(t.role) && t.role != kSubsurfaceLight) lacking += (lacking.empty() ? "" : ", ") + t.role;
+        for (const auto& anyOf : desc.needs)
+            if (std::none_of(anyOf.begin(), anyOf.end(), [&](const std::string& r) { return roles.count(r) > 0; })) {
+                std::string one;
+                for (const auto& r : anyOf) one += (one.empty() ? "" : " or ") + r;
+                lacking += (lacking.empty() ? "" : ", ") + one;
+            }
         if (!lacking.empty()) return fmt::format("effect '{}' needs the {} map, which this scene lacks", name, lacking);
-        for (auto a : desc.attributesFor(variant))
-            if (a == render::Attribute::Uv && !scene.mesh.hasUvs())
-                return fmt::format("effect '{}' needs uvs, which this mesh lacks", name);
+        const auto attributes = desc.attributesFor(variant);
+        const bool readsUvFrames = std::any_of(attributes.begin(), attributes.end(), [](render::Attribute a) {
+            return a == render::Attribute::Uv || a == render::Attribute::Tangent || a == render::Attribute::Binormal;
+        });
+        if ((readsUvFrames || name == "subsurface") && !scene.mesh.hasUvs())
+            return fmt::format("effect '{}' needs uvs, which this mesh lacks", name);
         return {};
     }
 
     // Tangent frames are made the first time a variant reads them (it may split vertices).
-    void ensureAttributesFor(const std::string& name, const std::set<std::string>* variant) {
-        const auto& desc = description(name);
-        for (auto a : desc.attributesFor(desc.resolveFeatures(variant)))
+    void ensureAttributesFor(const std::string& name, const std::set<std::string>& variant) {
+        for (auto a : description(name).attributesFor(variant))
             if ((a == render::Attribute::Tangent || a == render::Attribute::Binormal) && !scene.mesh.hasTangentFrames() &&
                 scene.mesh.hasUvs()) {
                 computeTangentFrames(scene.mesh);
-                renderer->setMesh(scene.mesh);
-                linesDirty = true;
+                setMesh();
                 say(fmt::format("tangent frames computed ({} vertices)", scene.mesh.vertexCount()));
             }
     }
 
+    void setMesh() {
+        renderer->setMesh(scene.mesh);
+        subsurface.reset();  // its transfer table is per vertex
+        linesDirty = true;
+    }
+
+    // The variant the scene's maps call for, less what the effect's key leaves off.
+    std::set<std::string> variantFor(const std::string& name) const {
+        std::set<std::string> features = description(name).featuresForMaterial(renderer->materialRoles());
+        for (const auto& slot : effectSlots())
+            if (slot.effect == name)
+                for (const auto& f : slot.without) features.erase(f);
+        return features;
+    }
+
+    // variantFor(name) unless `variant` says otherwise.
     void useEffect(const std::string& name, const std::set<std::string>* variant = nullptr) {
-        ensureAttributesFor(name, variant);
-        renderer->setEffect(name, variant);
+        const std::set<std::string> chosen = variant ? *variant : variantFor(name);
+        ensureAttributesFor(name, chosen);
+        renderer->setEffect(name, &chosen);
+    }
+
+    // Draws the scene with effect `name` (clipped to the scissor box when one is given).
+    void draw(const std::string& name, const std::set<std::string>* variant, const glm::ivec4* scissor = nullptr) {
+        const auto& gl = context->gl();
+        useEffect(name, variant);
+        if (name == "subsurface") {
+            // Its uv-layout light pass runs first, unclipped; it leaves the subsurface variant set.
+            if (!subsurface) subsurface = std::make_unique<render::SubsurfaceTransfer>(*renderer, scene.mesh);
+            render::prepareSubsurface(*renderer, *subsurface, camera, lighting);
+        }
         renderer->checkInputs();
+        if (scissor) {
+            gl.Enable(GL_SCISSOR_TEST);
+            gl.Scissor(scissor->x, scissor->y, scissor->z, scissor->w);
+        }
+        renderer->render(camera, lighting);
+        if (scissor) gl.Disable(GL_SCISSOR_TEST);
     }
 
     // Chooses effect `name` or says why not and keeps the current one.
@@ -398,8 +453,7 @@ struct Viewer::Impl {
                 if (tangents && !scene.mesh.hasTangentFrames()) {
                     if (scene.mesh.hasUvs()) {
                         computeTangentFrames(scene.mesh);
-                        renderer->setMesh(scene.mesh);
-                        linesDirty = true;
+                        setMesh();
                     } else {
                         say(fmt::format("{}: the mesh has no uvs, so no tangent frames; tangents off", prefix));
                         tangents = false;
@@ -492,15 +546,15 @@ struct Viewer::Impl {
                     scene.maps[role] = readImage(path);
                     renderer->setTexture(role, scene.maps[role]);
                     if (role == mapShown) mapShown.clear();
+                    if (!missingFor(effect).empty()) chooseEffect("gouraud", "drop");
                     say(fmt::format("drop: {} loaded as {} ({}x{})", path.string(), role, scene.maps[role].width,
                                     scene.maps[role].height));
                 } else {
                     SceneData loaded = loadScene(text, {});
                     loaded.maps = std::move(scene.maps);
                     scene = std::move(loaded);
-                    renderer->setMesh(scene.mesh);
+                    setMesh();
                     frameView();
-                    linesDirty = true;
                     say(fmt::format("drop: mesh {} loaded ({} triangles)", text, scene.mesh.triangleCount()));
                     if (!missingFor(effect).empty()) chooseEffect("gouraud", "drop");
                     else useEffect(effect, &features);
@@ -513,30 +567,21 @@ struct Viewer::Impl {
     }
 
     void drawScene() {
-        const auto& gl = context->gl();
         const int w = context->width(), h = context->height();
         if (!followLight) lighting.toLightView = glm::normalize(glm::mat3(camera.view()) * lightWorld);
         if (split) {
             // The article's figure: one view, the left half per-vertex lit, the right half normal mapped.
             const int half = w / 2;
-            gl.Enable(GL_SCISSOR_TEST);
-            gl.Scissor(0, 0, half, h);
-            useEffect(options.splitLeft);
-            renderer->render(camera, lighting);
-            gl.Scissor(half, 0, w - half, h);
+            const glm::ivec4 left(0, 0, half, h), rightHalf(half, 0, w - half, h);
+            draw(options.splitLeft, nullptr, &left);
             const std::string right = normalMappedEffect();
-            useEffect(right, right == effect ? &features : nullptr);
-            renderer->render(camera, lighting);
-            gl.Disable(GL_SCISSOR_TEST);
-            useEffect(effect, &features);
+            draw(right, right == effect ? &features : nullptr, &rightHalf);
             overlay->rect(static_cast<float>(half) - 1.0f, 0, 2.0f, static_cast<float>(h), {1.0f, 1.0f, 1.0f, 0.8f});
             overlay->flush();
         } else if (display == Display::VertexLit) {
-            useEffect("gouraud");
-            renderer->render(camera, lighting);
-            useEffect(effect, &features);
+            draw("gouraud", nullptr);
         } else {
-            renderer->render(camera, lighting);
+            draw(effect, &features);
         }
         if (linesDirty) rebuildLines();
         const glm::mat4 mvp = camera.projection(aspect()) * camera.view();
@@ -565,8 +610,8 @@ struct Viewer::Impl {
                                                                                                : "map view: " + mapShown;
             if (split) what = fmt::format("split: {} | {}", options.splitLeft, normalMappedEffect());
             const std::string frameTime = lastFrameMs > 0 ? fmt::format("{:.1f} ms", lastFrameMs) : "-";
-            const std::string text = fmt::format("effect: {}\ntriangles: {}\nmaps: {}\nframe: {}\nh: help", what,
-                                                 scene.mesh.triangleCount(), mapSummary(scene.maps), frameTime);
+            const std::string text = fmt::format("effect: {}\ntriangles: {}\nframe: {}\nmaps: {}\nh: help", what,
+                                                 scene.mesh.triangleCount(), frameTime, mapSummary(scene.maps));
             const float pad = 4.0f * scale;
             overlay->rect(0, 0, BitmapFont::textWidth(text) * scale + 2 * pad, BitmapFont::textHeight(text) * scale + 2 * pad,
                           panel);
@@ -615,6 +660,8 @@ Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<
     r.stage("overlay");
     r.renderer->setMesh(r.scene.mesh);
     for (const auto& [role, image] : r.scene.maps) r.renderer->setTexture(role, image);
+    r.renderer->setEnvironment(r.scene.environment ? render::projectIrradiance(*r.scene.environment)
+                                                   : render::proceduralSkyIrradiance());
     r.stage("maps");
     r.showOverlay = !r.options.noOverlay;
     r.split = r.options.split;

@@ -9,6 +9,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,7 @@ struct SceneData {
     std::string name;
     Mesh mesh;
     std::map<std::string, Image> maps;
+    std::optional<Image> environment;  // equirectangular radiance; the procedural sky when absent
     float yawDeg = 50.0f;
     float pitchDeg = 20.0f;
 
@@ -62,6 +64,9 @@ struct EffectSlot {
     int key;
     std::string effect;
     std::string label;
+    // Features the scene's maps would turn on that this key leaves off, so each key shows its own
+    // step (e.g. 4 is the plain per-pixel frame even when the scene has detail and occlusion maps).
+    std::vector<std::string> without = {};
 };
 const std::vector<EffectSlot>& effectSlots();
 

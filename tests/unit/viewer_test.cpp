@@ -48,7 +48,8 @@ const nm::app::SceneData& defaultScene() {
 }
 
 // The viewer on the default scene, offscreen, after `keys`; returns its last frame.
-nm::Image viewOffscreen(const std::string& keys, nm::app::ViewerOptions o = {}) {
+nm::Image viewOffscreen(const std::string& keys, nm::app::ViewerOptions o = {},
+                        const nm::app::SceneData* scene = nullptr) {
     const auto shot = nm::test::scratchDir() / "view.png";
     o.width = kWidth;
     o.height = kHeight;
@@ -56,7 +57,7 @@ nm::Image viewOffscreen(const std::string& keys, nm::app::ViewerOptions o = {}) 
     o.offscreen = true;
     o.keys = keys;
     o.screenshot = shot.string();
-    nm::app::Viewer viewer(defaultScene(), o);
+    nm::app::Viewer viewer(scene ? *scene : defaultScene(), o);
     EXPECT_EQ(viewer.run(), 0);
     return nm::readImage(shot);
 }
@@ -220,9 +221,12 @@ TEST(ViewerOffscreen, EffectKeysChangeTheImageAndUnavailableOnesDoNot) {
     EXPECT_GT(differingPixels(objectSpace, gouraud), kWidth * kHeight / 10);
     EXPECT_EQ(differingPixels(gouraud, renderOffscreen("gouraud", false)), 0);
     EXPECT_EQ(differingPixels(viewOffscreen("1 2", o), objectSpace), 0);
-    // No tangent-space map in the default scene (or the effect is not there yet): nothing changes.
-    EXPECT_EQ(differingPixels(viewOffscreen("4", o), objectSpace), 0);
-    EXPECT_EQ(differingPixels(viewOffscreen("9", o), objectSpace), 0);
+    // With only the object-space map the tangent-space keys say why not and change nothing.
+    nm::app::SceneData objectOnly = defaultScene();
+    std::erase_if(objectOnly.maps, [](const auto& m) { return m.first != "normal-map"; });
+    const nm::Image objectOnlyImage = viewOffscreen("", o, &objectOnly);
+    for (const std::string key : {"3", "4", "5", "6", "7", "9"})
+        EXPECT_EQ(differingPixels(viewOffscreen(key, o, &objectOnly), objectOnlyImage), 0) << "key " << key;
 }
 
 TEST(ViewerOffscreen, SplitScreenIsGouraudLeftAndNormalMappedRight) {
