@@ -126,6 +126,31 @@ Image makeDetailNormalMap(int size) {
     return map;
 }
 
+Mesh makeEmbossedRingHighPoly(int around, int tube) {
+    around = std::max(around, 3);
+    tube = std::max(tube, 3);
+    Mesh mesh;
+    const std::size_t count = static_cast<std::size_t>(around) * tube;
+    mesh.positions.resize(count);
+    mesh.normals.resize(count);
+    tbb::parallel_for(0, tube, [&](int j) {
+        for (int i = 0; i < around; ++i) {
+            const double u = double(i) / around, v = double(j) / tube;
+            mesh.positions[std::size_t(j) * around + i] = glm::vec3(detailedPosition(u, v));
+            mesh.normals[std::size_t(j) * around + i] = glm::vec3(detailedNormal(u, v));
+        }
+    });
+    // The grid wraps in both directions, so the torus is closed (watertight for the baker's rays).
+    mesh.indices.reserve(count * 6);
+    for (int j = 0; j < tube; ++j)
+        for (int i = 0; i < around; ++i) {
+            const auto at = [&](int a, int b) { return std::uint32_t(((b % tube) * around) + (a % around)); };
+            const std::uint32_t a = at(i, j), b = at(i + 1, j), c = at(i + 1, j + 1), d = at(i, j + 1);
+            mesh.indices.insert(mesh.indices.end(), {a, b, c, a, c, d});
+        }
+    return mesh;
+}
+
 glm::vec3 embossedRingPosition(double u, double v) { return glm::vec3(detailedPosition(u, v)); }
 glm::vec3 embossedRingNormal(double u, double v) { return glm::vec3(detailedNormal(u, v)); }
 

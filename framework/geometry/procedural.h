@@ -42,6 +42,10 @@ glm::vec3 embossedRingBentNormalTangent(double u, double v);
 // The analytic tangent frame (T, B, N) at (u, v) (columns).
 glm::mat3 embossedRingTangentFrame(double u, double v);
 
+// The detailed surface itself as a closed high-poly mesh (positions and analytic normals, no uvs):
+// the default scene's input to simplify -> unwrap -> bake. around x tube quads, two triangles each.
+Mesh makeEmbossedRingHighPoly(int around = 768, int tube = 256);
+
 // The detailed surface the map encodes, at (u, v): position and unit outward normal.
 glm::vec3 embossedRingPosition(double u, double v);
 glm::vec3 embossedRingNormal(double u, double v);
