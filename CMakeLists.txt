@@ -12,8 +12,19 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(NMKIT_BUILD_TESTS "Build the test suite" ON)
 option(NMKIT_BUILD_BENCH "Build the benchmarks" ON)
+# libFuzzer targets under ASan+UBSan (clang only). Configure into its own folder: scripts/fuzz.sh.
+option(NMKIT_FUZZ "Build the fuzz targets in fuzz/ (clang, instruments everything)" OFF)
 
 add_compile_options(-Wall -Wextra)
+if(NMKIT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "NMKIT_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
+  endif()
+  # Everything is instrumented for coverage and sanitizers; only fuzz targets link the fuzzer's main().
+  # UB aborts instead of printing and going on, so the fuzzer counts it as a crash.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 include(cmake/Dependencies.cmake)
 
@@ -30,4 +41,7 @@ if(NMKIT_BUILD_TESTS)
 endif()
 if(NMKIT_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(NMKIT_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs nmkit's build and test dependencies from Debian 12 packages.
 # Idempotent: does nothing when every package is already present.
+#   install-deps.sh fuzz   also installs clang and its sanitizer/libFuzzer runtime (scripts/fuzz.sh)
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
@@ -8,6 +9,9 @@ packages=(
   libembree-dev libmeshoptimizer-dev libtbb-dev libgtest-dev libbenchmark-dev
   xvfb xdotool imagemagick
 )
+if [ "${1:-}" = fuzz ]; then
+  packages+=(clang libclang-rt-14-dev)
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

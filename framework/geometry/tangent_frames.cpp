@@ -1,5 +1,6 @@
 #include "geometry/tangent_frames.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -56,15 +57,23 @@ glm::dvec3 fallbackTangent(const glm::dvec3& n) {
     return glm::normalize(axis - n * glm::dot(n, axis));
 }
 
+// v / |v|, scaled by its largest component first: the angle-weighted sums of a sliver's corner can be
+// ~1e-160, whose squares underflow into denormals and give a "unit" vector of length 0.9998.
+bool normalised(glm::dvec3 v, glm::dvec3& out) {
+    const double largest = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+    if (!(largest > 0.0) || !std::isfinite(largest)) return false;
+    v /= largest;
+    out = v / glm::length(v);
+    return true;
+}
+
 // Removes the normal's component; false when too little is left to give a direction.
 bool orthogonalise(const glm::dvec3& v, const glm::dvec3& n, glm::dvec3& out) {
-    const double length = glm::length(v);
-    if (!(length > 0.0) || !std::isfinite(length)) return false;
-    const glm::dvec3 t = v - n * glm::dot(n, v);
-    const double tl = glm::length(t);
-    if (!(tl > 1e-6 * length)) return false;
-    out = t / tl;
-    return true;
+    glm::dvec3 u;
+    if (!normalised(v, u)) return false;
+    const glm::dvec3 t = u - n * glm::dot(n, u);
+    if (!(glm::length(t) > 1e-6)) return false;
+    return normalised(t, out);
 }
 
 double cornerAngle(const glm::dvec3& a, const glm::dvec3& b) {

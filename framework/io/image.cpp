@@ -32,12 +32,31 @@ Image readImage(const std::filesystem::path& path) {
     auto in = OIIO::ImageInput::open(path.string(), &config);
     if (!in) fail(path, "cannot read the image: " + OIIO::geterror());
     const OIIO::ImageSpec& spec = in->spec();
+    const std::string size = std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" +
+                             std::to_string(spec.nchannels);
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
-        fail(path, "the image has an invalid size " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" +
-                        std::to_string(spec.nchannels));
+        fail(path, "the image has an invalid size " + size);
+    if (spec.depth != 1 || spec.deep) fail(path, "volume and deep images are not supported (a 2D image was expected)");
+    // A header is checked before anything is allocated for it: a few bytes must not claim gigabytes.
+    const std::uint64_t values = std::uint64_t(spec.width) * std::uint64_t(spec.height) * std::uint64_t(spec.nchannels);
+    if (values > kMaxImageValues)
+        fail(path, "the image claims " + size + " values, more than the " + std::to_string(kMaxImageValues) +
+                       " (e.g. 8192x8192x4) nmkit reads");
     Image image(spec.width, spec.height, spec.nchannels);
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data()))
-        fail(path, "cannot decode the image: " + in->geterror());
+    // Read in the file's own type and convert here: asking OIIO to convert makes it allocate a
+    // scanline buffer of up to 16 MB per call (and more for a lying header).
+    const OIIO::TypeDesc native = spec.channelformats.empty() ? spec.format : OIIO::TypeDesc::FLOAT;
+    if (native == OIIO::TypeDesc::FLOAT) {
+        if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data()))
+            fail(path, "cannot decode the image: " + in->geterror());
+    } else {
+        std::vector<unsigned char> raw(values * native.size());
+        if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UNKNOWN, raw.data()))
+            fail(path, "cannot decode the image: " + in->geterror());
+        if (!OIIO::convert_pixel_values(native, raw.data(), OIIO::TypeDesc::FLOAT, image.pixels.data(),
+                                        static_cast<int>(values)))
+            fail(path, "cannot convert the image's pixel type to float");
+    }
     in->close();
     for (float v : image.pixels)
         if (!std::isfinite(v)) fail(path, "the image holds a NaN or infinite value");

@@ -1,6 +1,7 @@
 #pragma once
 // The one image I/O layer (OpenImageIO underneath). Pixels are float, row 0 is the top row,
 // channels interleaved. 8- and 16-bit files map to [0,1].
+#include <cstdint>
 #include <filesystem>
 #include <vector>
 
@@ -27,6 +28,10 @@ enum class PixelFormat { UInt8, UInt16, Float32 };
 
 // The storage a file name implies: .exr -> Float32, everything else -> UInt8.
 PixelFormat defaultFormatFor(const std::filesystem::path& path);
+
+// The most values (width x height x channels) readImage accepts: 2^28, 1 GiB as float (8192x8192 RGBA).
+// Larger images, volumes and deep images are refused with nm::Error before anything is allocated.
+inline constexpr std::uint64_t kMaxImageValues = std::uint64_t(1) << 28;
 
 Image readImage(const std::filesystem::path& path);
 

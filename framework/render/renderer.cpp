@@ -301,8 +301,9 @@ void Renderer::checkInputs() const {
         if (!impl_->textures.count(t.role))
             throw Error(fmt::format("effect '{}' needs a '{}' texture, and none was given", p->effect.name, t.role));
     for (const auto& [uniform, value] : impl_->overrides) {
+        const std::string& name = uniform;  // clang 14 cannot capture structured bindings
         auto it = std::find_if(p->parameters.begin(), p->parameters.end(),
-                               [&](const auto& q) { return q.uniform == uniform; });
+                               [&](const auto& q) { return q.uniform == name; });
         if (it == p->parameters.end())
             throw Error(fmt::format("effect '{}' has no parameter '{}'", p->effect.name, uniform));
         if (static_cast<int>(value.size()) != it->components)

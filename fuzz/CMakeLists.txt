@@ -1,0 +1,16 @@
+# libFuzzer targets (NMKIT_FUZZ=ON, clang): every fuzz_*.cpp is one target linked with the fuzzer's
+# main(); make_seeds builds the seed corpora. scripts/fuzz.sh configures, builds and runs them.
+file(GLOB NMKIT_FUZZ_TARGETS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+add_library(nmkit_fuzz_support STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support.cpp)
+target_link_libraries(nmkit_fuzz_support PUBLIC nmkit_framework)
+set(NMKIT_FUZZ_TARGET_NAMES)
+foreach(source ${NMKIT_FUZZ_TARGETS})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE nmkit_fuzz_support)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  list(APPEND NMKIT_FUZZ_TARGET_NAMES ${name})
+endforeach()
+add_executable(make_seeds ${CMAKE_CURRENT_SOURCE_DIR}/make_seeds.cpp)
+target_link_libraries(make_seeds PRIVATE nmkit_framework)
+add_custom_target(fuzz DEPENDS ${NMKIT_FUZZ_TARGET_NAMES} make_seeds)
