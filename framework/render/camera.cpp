@@ -23,7 +23,9 @@ Camera Camera::framingSphere(const glm::vec3& center, float sphereRadius, float 
     c.yawDeg = yawDeg;
     c.pitchDeg = std::clamp(pitchDeg, -89.0f, 89.0f);
     c.target = center;
-    const float radius = std::max(sphereRadius, 1e-6f);
+    // Only a mesh without extent (one point) needs a stand-in radius; an absolute floor would shrink
+    // objects smaller than itself (a 1e-6 model framed as if it were 1e-5 across).
+    const float radius = sphereRadius > 0.0f && std::isfinite(sphereRadius) ? sphereRadius : 1.0f;
     const float halfFovY = glm::radians(c.fovYDeg) * 0.5f;
     const float halfFovX = std::atan(std::tan(halfFovY) * aspect);
     // Small margin so silhouettes never touch the border.
@@ -56,7 +58,7 @@ Camera Camera::fit(const Mesh& mesh, float aspect, float yawDeg, float pitchDeg)
                              depth + std::abs(glm::dot(d, up)) / tanY});
     }
     const float radius = c.farPlane - c.distance;  // 1.5 x the bounding sphere radius
-    c.distance = std::max(distance * 1.08f, 1e-5f);
+    if (distance > 0.0f && std::isfinite(distance)) c.distance = distance * 1.08f;  // else keep the sphere's
     c.nearPlane = std::max(c.distance - radius, c.distance * 0.01f);
     c.farPlane = c.distance + radius;
     return c;
