@@ -2,8 +2,8 @@
 # Builds the whole test suite with AddressSanitizer + UndefinedBehaviorSanitizer (gcc) into build-asan/
 # and runs it with ctest. Any sanitizer report fails the test that caused it.
 #   NMKIT_SANITIZE_FILTER  ctest -R regex to run only some tests (default: all)
-# Leaks inside third-party libraries (Mesa, OpenImageIO...) are suppressed by name in
-# scripts/lsan-thirdparty.supp; leaks in nmkit's own code are always reported.
+# Leaks inside third-party libraries (Mesa) are suppressed by library name in
+# scripts/lsan-thirdparty.supp; leaks in nmkit's own code are always reported (window tests: below).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -19,4 +19,9 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_
 cmake --build build-asan --parallel "$(nproc)"
 args=(--test-dir build-asan --output-on-failure --parallel "$(nproc)")
 [ -n "${NMKIT_SANITIZE_FILTER:-}" ] && args+=(-R "$NMKIT_SANITIZE_FILTER")
-ctest "${args[@]}"
+# The window tests load Mesa's GLX driver through libGL, which unloads it before LeakSanitizer runs:
+# its leaks then come from "<unknown module>" and cannot be told apart from ours, so those tests run
+# with ASan and UBSan but without leak checking. Everything else runs with leak checking.
+window='^RenderWindow\.'
+ctest "${args[@]}" -E "$window"
+ASAN_OPTIONS="$ASAN_OPTIONS:detect_leaks=0" ctest "${args[@]}" -R "$window"
