@@ -23,13 +23,15 @@ namespace {
 // Small, so the suite stays fast on llvmpipe with two cores.
 constexpr int kWidth = 256, kHeight = 192;
 
-// llvmpipe is deterministic (STACK.md pitfall 4), so the same Mesa gives identical images; the
-// slack allows another Mesa/LLVM to round differently on edges: a channel may differ by more than
-// 6/255 on at most 0.5% of pixels, and the mean difference must stay under 0.5/255.
-const nm::test::ImageTolerance kGoldenTolerance{6, 0.005, 0.5};
+// llvmpipe is deterministic (STACK.md pitfall 4): the same Mesa gives identical images, and CI runs
+// the same Debian 12 Mesa. The slack lets another Mesa/LLVM round edges differently: a channel may
+// differ by more than 4/255 on at most 0.2% of pixels, and the mean difference must stay under
+// 0.15/255 (uploading the procedural map at 8 instead of 16 bits already moves it by 0.23).
+const nm::test::ImageTolerance kGoldenTolerance{4, 0.002, 0.15};
 
 nm::gl::Context& sharedContext() {
-    static auto context = nm::gl::createOffscreenContext(kWidth, kHeight);
+    // 4 samples, as nmkit render uses by default.
+    static auto context = nm::gl::createOffscreenContext(kWidth, kHeight, 4);
     return *context;
 }
 
@@ -250,6 +252,38 @@ TEST(Effect, VariantDefinesOnlyItsFeatures) {
     EXPECT_NO_THROW(renderer.setEffect("gouraud", &none));
 }
 
+TEST(Renderer, ParametersAndVariantsReachTheShaders) {
+    // Without the SPECULAR variant, with a pure red diffuse colour and no ambient, every lit pixel
+    // is pure red scaled by N.L: green and blue stay exactly zero.
+    const nm::render::Scene& scene = ringScene();
+    nm::render::Renderer renderer(sharedContext());
+    renderer.setMesh(scene.mesh);
+    const std::set<std::string> noSpecular;
+    renderer.setEffect("gouraud", &noSpecular);
+    renderer.setParameter("uDiffuse", {1, 0, 0});
+    renderer.setParameter("uAmbient", {0, 0, 0});
+    nm::render::Lighting lighting;
+    lighting.background = {0, 0, 0};
+    const auto camera = nm::render::Camera::fit(scene.mesh, float(kWidth) / kHeight, 0, 0);
+    nm::Image image = renderer.renderImage(camera, lighting);
+    float maxRed = 0, maxOther = 0;
+    for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x) {
+            maxRed = std::max(maxRed, image.at(x, y)[0]);
+            maxOther = std::max({maxOther, image.at(x, y)[1], image.at(x, y)[2]});
+        }
+    EXPECT_GT(maxRed, 0.8f);
+    EXPECT_EQ(maxOther, 0.0f);
+    // With specular, highlights add white.
+    renderer.setEffect("gouraud");
+    image = renderer.renderImage(camera, lighting);
+    maxOther = 0;
+    for (float v : image.pixels) maxOther = std::max(maxOther, v);
+    EXPECT_GT(maxOther, 0.0f);
+    renderer.setParameter("uNoSuchThing", {1});
+    EXPECT_NE(errorOf([&] { renderer.checkInputs(); }).find("has no parameter 'uNoSuchThing'"), std::string::npos);
+}
+
 TEST(Effect, ObjectSpaceReadsOnlyPositionAndUv) {
     auto effect = nm::render::loadEffect(nm::render::defaultEffectsDir(), "object-space");
     const auto attributes = effect.attributesFor(effect.resolveFeatures());
@@ -437,14 +471,16 @@ TEST(RenderWindow, FirstFrameMatchesTheOffscreenRender) {
     auto dir = nm::test::scratchDir();
     const auto shot = dir / "window.png";
     const std::string command = fmt::format(
-        "timeout 60 xvfb-run -a -s '-screen 0 640x480x24' '{}/nmkit' view --size {}x{} --frames 1 --screenshot '{}' "
+        "timeout 60 xvfb-run -a -s '-screen 0 640x480x24' '{}/nmkit' view --size {}x{} --samples 1 --frames 1 --screenshot '{}' "
         "> '{}' 2>&1",
         NMKIT_BIN_DIR, kWidth, kHeight, shot.string(), (dir / "log.txt").string());
     ASSERT_EQ(std::system(command.c_str()), 0) << command;
     const nm::Image window = nm::readImage(shot);
     // The viewer frames the bounding sphere (orbit-safe), so render the offscreen twin the same way.
+    // Without multisampling: Xvfb may offer no multisampled visual.
     const nm::render::Scene& scene = ringScene();
-    nm::render::Renderer renderer(sharedContext());
+    auto context = nm::gl::createOffscreenContext(kWidth, kHeight, 1);
+    nm::render::Renderer renderer(*context);
     renderer.setMesh(scene.mesh);
     renderer.setTexture("normal-map", *scene.normalMap);
     renderer.setEffect("object-space");
@@ -479,4 +515,29 @@ TEST(RenderWindow, KeysSwitchEffectsAndQuit) {
     ASSERT_NE(quit, std::string::npos) << text;
     EXPECT_LT(one, two);
     EXPECT_LT(two, quit);
+}
+
+// ATI's sample data follows the core uv convention: CarNormalsWS.tga read top row first, sampled
+// with v = 0 at the bottom row, agrees with CarLow.nmf's own vertex normals; flipped, it does not.
+TEST(AtiData, CarObjectSpaceMapAgreesWithVertexNormalsWithVZeroAtTheBottom) {
+    NMKIT_REQUIRE_SHARED("ati/CarNormalsWS.tga");
+    const nm::render::Scene car = carScene();
+    const nm::Image& map = *car.normalMap;
+    auto meanDot = [&](bool flipV) {
+        double sum = 0;
+        for (std::size_t i = 0; i < car.mesh.vertexCount(); ++i) {
+            const glm::vec2 uv = car.mesh.uvs[i];
+            const float v = flipV ? 1.0f - uv.y : uv.y;
+            const int x = std::clamp(static_cast<int>(uv.x * map.width), 0, map.width - 1);
+            const int y = std::clamp(static_cast<int>((1.0f - v) * map.height), 0, map.height - 1);
+            const float* t = map.at(x, y);
+            const glm::vec3 n = glm::normalize(glm::vec3(t[0], t[1], t[2]) * 2.0f - 1.0f);
+            sum += glm::dot(n, glm::normalize(car.mesh.normals[i]));
+        }
+        return sum / static_cast<double>(car.mesh.vertexCount());
+    };
+    const double ours = meanDot(false), flipped = meanDot(true);
+    EXPECT_GT(ours, 0.9) << "flipped: " << flipped;
+    EXPECT_LT(flipped, 0.5) << "ours: " << ours;
+    std::printf("mean dot(map normal, vertex normal): %.3f with v = 0 at the bottom, %.3f flipped\n", ours, flipped);
 }
