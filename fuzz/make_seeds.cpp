@@ -1,6 +1,6 @@
 // Writes the seed corpora for the fuzz targets: small meshes and images made with nmkit's own writers,
 // hand-written edge cases, and small slices of the shared test data (never committed).
-//   make_seeds OUT_DIR [SHARED_DATA_DIR]  ->  OUT_DIR/{nmf,obj,image}/...
+//   make_seeds OUT_DIR [SHARED_DATA_DIR]  ->  OUT_DIR/{nmf,obj,ply,gltf,image}/...
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -149,7 +149,7 @@ int main(int argc, char** argv) {
     const fs::path out = argv[1];
     const fs::path shared = argc > 2 ? fs::path(argv[2]) : fs::path();
     try {
-        for (const char* d : {"nmf", "obj", "image"}) fs::create_directories(out / d);
+        for (const char* d : {"nmf", "obj", "ply", "gltf", "image"}) fs::create_directories(out / d);
 
         // NMF
         nm::writeNmf(out / "nmf" / "triangle.nmf", triangle());
@@ -203,6 +203,67 @@ int main(int argc, char** argv) {
         if (!shared.empty()) {
             objSlice(shared / "models/spot.obj", 6, out / "obj" / "spot-6.obj");
             objSlice(shared / "models/bunny-low-4800.obj", 6, out / "obj" / "bunny-low-6.obj");
+        }
+
+        // PLY: nmkit's binary writer, and ASCII / big-endian files by hand.
+        {
+            nm::Mesh m = cube();
+            nm::writeMesh(out / "ply" / "cube-binary.ply", m);
+            m.uvs.clear();
+            m.normals.clear();
+            nm::writeMesh(out / "ply" / "cube-positions.ply", m);
+        }
+        writeText(out / "ply" / "quad-ascii.ply",
+                  "ply\nformat ascii 1.0\ncomment a quad and a triangle\nelement vertex 4\n"
+                  "property float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\n"
+                  "property float nz\nproperty float u\nproperty float v\nproperty uchar red\n"
+                  "element face 2\nproperty list uchar int vertex_indices\nelement edge 1\nproperty int a\n"
+                  "end_header\n0 0 0 0 0 1 0 0 255\n1 0 0 0 0 1 1 0 0\n1 1 0 0 0 1 1 1 0\n0 1 0 0 0 1 0 1 9\n"
+                  "4 0 1 2 3\n3 0 2 3\n7\n");
+        {
+            // Big endian: 3 vertices (double x y z), one face with a ushort count list of uint indices.
+            std::string b = "ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty double x\n"
+                            "property double y\nproperty double z\nelement face 1\n"
+                            "property list uchar uint vertex_index\nend_header\n";
+            auto putBig = [&b](const void* p, std::size_t n) {
+                for (std::size_t i = n; i-- > 0;) b.push_back(static_cast<const char*>(p)[i]);
+            };
+            const double xyz[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+            for (double v : xyz) putBig(&v, 8);
+            b.push_back(3);
+            for (std::uint32_t i : {0u, 1u, 2u}) putBig(&i, 4);
+            writeText(out / "ply" / "triangle-big-endian.ply", b);
+        }
+        // glTF: the first byte picks .glb (0) or .gltf (1), as fuzz_gltf reads it.
+        {
+            auto prefixed = [&](const fs::path& file, char selector, const fs::path& seed) {
+                std::vector<char> bytes = readBytes(file);
+                bytes.insert(bytes.begin(), selector);
+                writeBytes(seed, bytes.data(), bytes.size());
+            };
+            nm::Mesh m = cube();
+            m.tangents.assign(m.vertexCount(), glm::vec4(1, 0, 0, 1));
+            m.binormals.assign(m.vertexCount(), glm::vec3(0, 1, 0));
+            const fs::path tmp = out / "gltf" / "tmp";
+            fs::create_directories(tmp);
+            nm::writeMesh(tmp / "cube.glb", m);
+            prefixed(tmp / "cube.glb", 0, out / "gltf" / "cube-glb");
+            nm::writeMesh(tmp / "triangle.glb", triangle());
+            prefixed(tmp / "triangle.glb", 0, out / "gltf" / "triangle-glb");
+            // A .gltf whose buffer is inline base64, so the seed needs no second file.
+            writeText(out / "gltf" / "triangle-gltf",
+                      std::string(1, '\1') +
+                          R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],)"
+                          R"("nodes":[{"mesh":0,"translation":[1,0,0]}],)"
+                          R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],)"
+                          R"("buffers":[{"byteLength":42,"uri":"data:application/octet-stream;base64,)"
+                          R"(AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAIA"}],)"
+                          R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36},)"
+                          R"({"buffer":0,"byteOffset":36,"byteLength":6}],)"
+                          R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",)"
+                          R"("min":[0,0,0],"max":[1,1,0]},)"
+                          R"({"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}]})");
+            fs::remove_all(tmp);
         }
 
         // Images: the extension index byte, then the file.
