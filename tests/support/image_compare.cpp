@@ -95,7 +95,7 @@ std::filesystem::path goldenPath(const std::string& name) {
     if (pass) return ::testing::AssertionSuccess();
     // Beside the test's scratch folder, without wiping what the test put there.
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    const auto dir = std::filesystem::temp_directory_path() / "nmkit-tests" /
+    const auto dir = nm::test::scratchRoot() /
                      (std::string(info->test_suite_name()) + "." + info->name());
     std::filesystem::create_directories(dir);
     writeImage(dir / (name + ".actual.png"), actual, PixelFormat::UInt8);

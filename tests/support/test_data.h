@@ -10,6 +10,10 @@ inline std::filesystem::path sharedData(const std::string& relative) {
     return std::filesystem::path(NMKIT_SHARED_DATA) / relative;
 }
 
+// Where tests write: inside the build folder (NMKIT_BIN_DIR/../test-scratch), so two builds' suites
+// (build/ and build-asan/, or two checkouts on one machine) running at once never share a folder.
+inline std::filesystem::path scratchRoot() { return std::filesystem::path(NMKIT_BIN_DIR).parent_path() / "test-scratch"; }
+
 // A fresh empty folder for the running test (kept afterwards for inspection).
 std::filesystem::path scratchDir();
 

@@ -195,7 +195,7 @@ TEST(ImageCompare, FailureWritesDiffAndActualImages) {
     if (std::getenv("NMKIT_UPDATE_GOLDENS")) GTEST_SKIP() << "updating goldens";
     ASSERT_TRUE(std::filesystem::exists(nm::test::goldenPath("default-scene-gouraud")));
     EXPECT_FALSE(nm::test::matchesGolden(wrong, "default-scene-gouraud", kGoldenTolerance));
-    const auto dir = std::filesystem::temp_directory_path() / "nmkit-tests" / "ImageCompare.FailureWritesDiffAndActualImages";
+    const auto dir = nm::test::scratchRoot() / "ImageCompare.FailureWritesDiffAndActualImages";
     EXPECT_TRUE(std::filesystem::exists(dir / "default-scene-gouraud.diff.png"));
     EXPECT_TRUE(std::filesystem::exists(dir / "default-scene-gouraud.actual.png"));
 }
