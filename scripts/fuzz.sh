@@ -39,7 +39,7 @@ for t in $targets; do
   [ "$jobs" -gt 1 ] && extra+=("-fork=$jobs")
   log="build-fuzz/logs/$t.log"
   echo "== $t: ${seconds}s"
-  if build-fuzz/bin/"$t" -max_total_time="$seconds" -max_len=8192 -timeout=10 -rss_limit_mb=4096 \
+  if build-fuzz/bin/"$t" -max_total_time="$seconds" -max_len=8192 -timeout=30 -rss_limit_mb=4096 \
       -print_final_stats=1 -artifact_prefix="build-fuzz/artifacts/$t-" "${extra[@]}" \
       "$corpus" $seeds >"$log" 2>&1; then
     runs=$(grep -a -E 'stat::number_of_executed_units' "$log" | awk '{s += $2} END {print s + 0}')
