@@ -15,6 +15,10 @@
     X(PFNGLENABLEPROC, Enable, glEnable)                                             \
     X(PFNGLDISABLEPROC, Disable, glDisable)                                          \
     X(PFNGLDEPTHFUNCPROC, DepthFunc, glDepthFunc)                                    \
+    X(PFNGLDEPTHMASKPROC, DepthMask, glDepthMask)                                    \
+    X(PFNGLBLENDFUNCPROC, BlendFunc, glBlendFunc)                                    \
+    X(PFNGLSCISSORPROC, Scissor, glScissor)                                          \
+    X(PFNGLBUFFERSUBDATAPROC, BufferSubData, glBufferSubData)                        \
     X(PFNGLVIEWPORTPROC, Viewport, glViewport)                                       \
     X(PFNGLCLEARCOLORPROC, ClearColor, glClearColor)                                 \
     X(PFNGLCLEARDEPTHPROC, ClearDepth, glClearDepth)                                 \
@@ -38,6 +42,8 @@
     X(PFNGLDELETEPROGRAMPROC, DeleteProgram, glDeleteProgram)                        \
     X(PFNGLUSEPROGRAMPROC, UseProgram, glUseProgram)                                 \
     X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation, glGetUniformLocation)         \
+    X(PFNGLGETACTIVEATTRIBPROC, GetActiveAttrib, glGetActiveAttrib)                  \
+    X(PFNGLGETACTIVEUNIFORMPROC, GetActiveUniform, glGetActiveUniform)               \
     X(PFNGLUNIFORM1IPROC, Uniform1i, glUniform1i)                                    \
     X(PFNGLUNIFORM1FVPROC, Uniform1fv, glUniform1fv)                                 \
     X(PFNGLUNIFORM2FVPROC, Uniform2fv, glUniform2fv)                                 \
@@ -55,6 +61,7 @@
     X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray, glEnableVertexAttribArray) \
     X(PFNGLVERTEXATTRIBPOINTERPROC, VertexAttribPointer, glVertexAttribPointer)      \
     X(PFNGLDRAWELEMENTSPROC, DrawElements, glDrawElements)                           \
+    X(PFNGLDRAWARRAYSPROC, DrawArrays, glDrawArrays)                                 \
     X(PFNGLGENTEXTURESPROC, GenTextures, glGenTextures)                              \
     X(PFNGLDELETETEXTURESPROC, DeleteTextures, glDeleteTextures)                     \
     X(PFNGLBINDTEXTUREPROC, BindTexture, glBindTexture)                              \
