@@ -230,9 +230,11 @@ std::vector<EffectDescription::Binding> EffectDescription::bindingsFor(const std
     const std::pair<const char*, Semantic> historical[] = {{"uModelViewProjection", Semantic::WorldViewProjection},
                                                            {"uLightDirObject", Semantic::LightDirection},
                                                            {"uEyePosObject", Semantic::EyePosition}};
-    for (const auto& [uniform, semantic] : historical)
-        if (std::none_of(result.begin(), result.end(), [&](const Binding& b) { return b.semantic == semantic; }))
+    for (const auto& [uniform, semantic] : historical) {
+        const Semantic wanted = semantic;  // clang 14 (the fuzz build) cannot capture structured bindings
+        if (std::none_of(result.begin(), result.end(), [&](const Binding& b) { return b.semantic == wanted; }))
             result.push_back({uniform, semantic, ""});
+    }
     return result;
 }
 
