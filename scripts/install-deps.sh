@@ -7,6 +7,7 @@ packages=(
   libosmesa6-dev libgl-dev libglfw3-dev libglm-dev libfmt-dev libopenimageio-dev openimageio-tools libtinygltf-dev
   libembree-dev libmeshoptimizer-dev libeigen3-dev libtbb-dev libgtest-dev libbenchmark-dev
   xvfb xdotool imagemagick
+  gnuplot-nox  # bench/run.sh plots (not needed by CI)
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "bake/baker.h"
+#include "bake/calibrate.h"
 #include "command.h"
 #include "core/args.h"
 #include "core/error.h"
@@ -50,6 +51,7 @@ int run(int argc, char** argv) {
     std::string lowPath, highPath, outPath, occlusionOut, bentOut, displacementOut, cagePath;
     int size = 0, width = 0, height = 0;
     bool json = false, sixteen = false, frontOnly = false;
+    double targetError = 0.0;
     std::string space = "tangent", tie = "normal";
     nm::bake::Settings s;
     s.width = s.height = 0;
@@ -67,6 +69,8 @@ int run(int argc, char** argv) {
         .option("--space", "object|tangent", "normal space (default tangent)", [&](const std::string& v) { space = v; })
         .option("--samples", "N", "samples per texel (5, 10, 17, ... = centre + stratified grid)",
                 [&](const std::string& v) { s.samples = nm::parseInt("--samples", v, 1, 1024); })
+        .option("--target-error", "DEG", "choose the fewest samples/texel whose calibrated mean normal error is under DEG",
+                [&](const std::string& v) { targetError = nm::parseFloat("--target-error", v); })
         .option("--occlusion", "RAYS", "ambient occlusion with RAYS cosine-weighted rays",
                 [&](const std::string& v) { s.occlusionRays = nm::parseInt("--occlusion", v, 1, 1 << 20); })
         .option("--bent", "RAYS", "bent normals with RAYS rays",
@@ -138,6 +142,13 @@ int run(int argc, char** argv) {
     }
     if (isatty(fileno(stderr)) && !json) s.progress = printProgress;
 
+    if (targetError != 0.0) {
+        nm::bake::CalibrationOptions options;
+        options.targetDegrees = targetError;
+        const nm::bake::Calibration c = nm::bake::calibrateSamples(low, high, s, options);
+        std::fputs(c.explanation.c_str(), stderr);
+        s.samples = c.chosenSamples;
+    }
     nm::bake::Stats stats;
     const nm::bake::Maps maps = nm::bake::bake(low, high, s, &stats);
 
