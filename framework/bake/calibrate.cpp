@@ -80,9 +80,9 @@ Calibration calibrateSamples(const Mesh& low, const Mesh& high, const Settings& 
     }
     result.explanation +=
         result.reached
-            ? fmt::format("chose {} samples/texel: the fewest whose estimated mean error is under {} deg\n",
+            ? fmt::format("chose {} samples/texel: the fewest whose estimated mean error is under {:.3g} deg\n",
                           result.chosenSamples, options.targetDegrees)
-            : fmt::format("no candidate reached {} deg; chose {} samples/texel, the lowest estimated error ({:.3f} deg)\n",
+            : fmt::format("no candidate reached {:.3g} deg; chose {} samples/texel, the lowest estimated error ({:.3f} deg)\n",
                           options.targetDegrees, result.chosenSamples, bestError);
     return result;
 }

@@ -10,6 +10,7 @@
 #include "bake/baker.h"
 #include "bake/calibrate.h"
 #include "bake_meshes.h"
+#include "core/error.h"
 
 namespace {
 

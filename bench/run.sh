@@ -1,0 +1,135 @@
+#!/usr/bin/env bash
+# The run-time-vs-error suite: builds bench/suite_*.cpp, runs them, writes CSV files and gnuplot PNGs
+# into docs/bench/ (see docs/bench/README.md).  Usage: bash bench/run.sh [--quick]
+# --quick: smaller grids (a few minutes on 2 idle cores); the full run adds 2048^2 maps, 37 samples at
+# every size, 512^2 occlusion and the 3M / 10M-triangle scale points.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+quick=""
+[[ "${1:-}" == "--quick" ]] && quick=--quick
+build="$root/build"
+out="$root/docs/bench"
+images="$build/bench-images"
+mkdir -p "$out" "$images"
+command -v gnuplot >/dev/null || { echo "bench/run.sh: gnuplot is missing (scripts/install-deps.sh installs gnuplot-nox)" >&2; exit 1; }
+
+[[ -f "$build/build.ninja" ]] || cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+ninja -C "$build" -j2 suite_bake suite_render suite_scale
+bin="$build/bin"
+start=$(date +%s)
+load_before=$(cut -d' ' -f1-3 /proc/loadavg)
+
+"$bin/suite_bake" $quick --out "$out"
+"$bin/suite_render" $quick --out "$out" --images "$images"
+
+# Scale: one process per point so each peak RSS is its own.
+sizes="10000 30000 100000 300000 1000000"
+[[ -z "$quick" ]] && sizes="$sizes 3000000 10000000"
+scale="$out/scale.csv"
+"$bin/suite_scale" --header >"$scale.tmp"
+for n in $sizes; do
+  for what in bake render; do
+    "$bin/suite_scale" --what "$what" --triangles "$n" | tee -a "$scale.tmp"
+  done
+done
+mv "$scale.tmp" "$scale"
+
+# Log-log least-squares slope of CPU and wall time against triangles, per measurement.
+awk -F, 'NR > 1 { k = $1; x = log($2); n[k]++; sx[k] += x; sxx[k] += x * x;
+                  y = log($4); sy[k] += y; sxy[k] += x * y; w = log($3); sw[k] += w; sxw[k] += x * w }
+         END { print "what,points,slope_cpu,slope_wall";
+               for (k in n) { d = n[k] * sxx[k] - sx[k] * sx[k];
+                 printf "%s,%d,%.3f,%.3f\n", k, n[k], (n[k] * sxy[k] - sx[k] * sy[k]) / d, (n[k] * sxw[k] - sx[k] * sw[k]) / d } }' \
+  "$scale" >"$out/scale_fit.csv"
+
+# Pareto front of the render runs (lower CPU ms and lower DSSIM), reference excluded.
+{ echo "kind,triangles,map_size,frame_cpu_ms,frame_wall_ms,psnr_db,dssim,bake_s"
+  tail -n +2 "$out/render.csv" | grep -v reference | sort -t, -k4,4g |
+    awk -F, 'BEGIN { best = 1e9 } $7 < best { best = $7; print }'; } >"$out/render_pareto.csv"
+
+elapsed=$(( $(date +%s) - start ))
+{ echo "key,value"
+  echo "mode,${quick:-full}"
+  echo "date,$(date -u +%Y-%m-%dT%H:%MZ)"
+  echo "cpus,$(nproc)"
+  echo "cpu_model,$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //; s/,/ /g')"
+  echo "load_before,$load_before"
+  echo "load_after,$(cut -d' ' -f1-3 /proc/loadavg)"
+  echo "suite_seconds,$elapsed"; } >"$out/machine.csv"
+
+cd "$out"
+gnuplot <<'GP'
+set datafile separator ","
+set terminal pngcairo size 1000,640 font ",11"
+set key outside right top
+set grid
+
+# --- bake: normal-map time vs error
+set output "bake_normals.png"
+set title "Bake (normal map, object space): time vs error against the analytic heightfield\n(labels: samples per texel; 2.1M-triangle high-poly)"
+set logscale xy
+set xlabel "bake wall time (s)"
+set ylabel "angle to the footprint-averaged exact normal (deg)"
+plot for [s in "256 512 1024 2048"] "bake_normals.csv" every ::1 using ($1 == s ? $3 : 1/0):7 with linespoints lw 2 pt 7 title s."^2 mean", \
+     for [s in "256 512 1024 2048"] "bake_normals.csv" every ::1 using ($1 == s ? $3 : 1/0):8 with linespoints dt 2 pt 6 title s."^2 p99", \
+     "bake_normals.csv" every ::1 using 3:7:(sprintf("%d", $2)) with labels offset 0.8,0.6 font ",8" notitle
+
+# --- bake: occlusion rays vs error, and time vs error
+set output "bake_occlusion.png"
+set multiplot layout 1,2 title "Bake (ambient occlusion): error against a 65,536-ray reference; ATI NormalMapper's ray counts in red"
+unset key
+set title "RMSE vs rays per texel"
+set xlabel "occlusion rays per texel"
+set ylabel "RMSE of occlusion (0..1)"
+plot "bake_occlusion_error.csv" every ::1 using 1:3 with linespoints lw 2 pt 7 lc rgb "#3060a0", \
+     "" every ::1 using ($2 == 1 ? $1 : 1/0):3 with points pt 7 ps 2 lc rgb "#d02020", \
+     "" every ::1 using ($2 == 1 ? $1 : 1/0):3:(sprintf("%d", $1)) with labels offset 0,-1.2 tc rgb "#d02020", \
+     0.5 / sqrt(x) dt 2 lc rgb "gray" title "1/sqrt(N)"
+set title "time vs RMSE (labels: rays)"
+set xlabel "bake wall time (s)"
+set ylabel "RMSE of occlusion (0..1)"
+plot "bake_occlusion_time.csv" every ::1 using ($1 == 256 ? $4 : 1/0):8 with linespoints lw 2 pt 7 lc rgb "#3060a0" title "256^2", \
+     "" every ::1 using ($1 == 512 ? $4 : 1/0):8 with linespoints lw 2 pt 5 lc rgb "#30a060" title "512^2", \
+     "" every ::1 using 4:8:(sprintf("%d", $2)) with labels offset 0,-1.2 tc rgb "#d02020" notitle
+unset multiplot
+set key outside right top
+
+# --- render: Pareto front
+set output "render_pareto.png"
+set title "Render (bunny, 512x512 llvmpipe, 4 cameras): frame CPU time vs image error\nagainst the 69k-triangle mesh lit per pixel; black line = Pareto front"
+set logscale xy
+set xlabel "frame time (process CPU ms per frame, llvmpipe threads included)"
+set ylabel "DSSIM = 1 - SSIM (luminance)"
+plot for [s in "256 512 1024 2048"] "render.csv" every ::1 using (strcol(1) eq "lod-map" && $3 == s ? $4 : 1/0):7 with linespoints pt 7 title "LOD + ".s."^2 map", \
+     "render.csv" every ::1 using (strcol(1) eq "lod-phong" ? $4 : 1/0):7 with linespoints pt 4 dt 3 title "LOD, per-pixel, no map", \
+     "render.csv" every ::1 using (strcol(1) eq "lod-gouraud" ? $4 : 1/0):7 with linespoints pt 6 dt 3 title "LOD, per-vertex, no map", \
+     "render.csv" every ::1 using (strcol(1) eq "high-gouraud" ? $4 : 1/0):7 with points pt 9 ps 2.5 lc rgb "#d02020" title "69k high-poly, per-vertex", \
+     "render.csv" every ::1 using (strcol(1) eq "lod-map" ? $4 : 1/0):7:(sprintf("%d", $2)) with labels offset 0,0.8 font ",8" notitle, \
+     "render_pareto.csv" every ::1 using 4:7 with steps lw 2 lc rgb "black" title "Pareto front"
+
+set output "render_psnr.png"
+set title "Render (bunny): frame CPU time vs PSNR against the per-pixel-lit high-poly (higher is better)"
+unset logscale y
+set ylabel "PSNR (dB, RGB, 4 views)"
+plot for [s in "256 512 1024 2048"] "render.csv" every ::1 using (strcol(1) eq "lod-map" && $3 == s ? $4 : 1/0):6 with linespoints pt 7 title "LOD + ".s."^2 map", \
+     "render.csv" every ::1 using (strcol(1) eq "lod-phong" ? $4 : 1/0):6 with linespoints pt 4 dt 3 title "LOD, per-pixel, no map", \
+     "render.csv" every ::1 using (strcol(1) eq "lod-gouraud" ? $4 : 1/0):6 with linespoints pt 6 dt 3 title "LOD, per-vertex, no map", \
+     "render.csv" every ::1 using (strcol(1) eq "high-gouraud" ? $4 : 1/0):6 with points pt 9 ps 2.5 lc rgb "#d02020" title "69k high-poly, per-vertex"
+
+# --- scale
+set output "scale.png"
+set title "Cost against high-poly size (procedural heightfield; one process per point)"
+set logscale xy
+set xlabel "high-poly triangles"
+set ylabel "seconds (bake: whole 512^2 bake; render: per 512x512 frame)"
+set y2label "peak RSS (MiB)"
+set y2tics
+set logscale y2
+plot "scale.csv" every ::1 using (strcol(1) eq "bake" ? $2 : 1/0):4 with linespoints lw 2 pt 7 title "bake CPU s", \
+     "" every ::1 using (strcol(1) eq "bake" ? $2 : 1/0):3 with linespoints dt 2 pt 6 title "bake wall s", \
+     "" every ::1 using (strcol(1) eq "render" ? $2 : 1/0):4 with linespoints lw 2 pt 5 title "render CPU s/frame", \
+     "" every ::1 using (strcol(1) eq "render" ? $2 : 1/0):3 with linespoints dt 2 pt 4 title "render wall s/frame", \
+     "" every ::1 using (strcol(1) eq "bake" ? $2 : 1/0):5 axes x1y2 with linespoints dt 3 lc rgb "gray" pt 7 title "bake peak RSS", \
+     "" every ::1 using (strcol(1) eq "render" ? $2 : 1/0):5 axes x1y2 with linespoints dt 3 lc rgb "black" pt 5 title "render peak RSS"
+GP
+echo "bench/run.sh ${quick:-full}: ${elapsed} s of measurements; CSV and PNG files in $out"

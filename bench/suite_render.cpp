@@ -1,0 +1,172 @@
+// Render run time against image error (bench/run.sh): the Stanford bunny (69k triangles) simplified to
+// LODs, unwrapped and baked (object space) at several map sizes, rendered offscreen on OSMesa/llvmpipe from
+// four cameras and compared with the high-poly mesh lit per pixel (effects/phong) from the same cameras.
+//   render.csv: kind, triangles, map size -> frame time (process CPU ms per frame: llvmpipe's threads
+//     included; and wall ms), PSNR (RGB, over the four images) and DSSIM = 1 - mean SSIM (luminance, 8x8
+//     windows at a stride of 4, the constants of Wang et al. 2004), bake seconds.
+// Usage: suite_render [--quick] --out DIR [--images DIR] [--high FILE]
+#include <algorithm>
+#include <memory>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "bake/baker.h"
+#include "geometry/normals.h"
+#include "geometry/simplify.h"
+#include "geometry/uv_atlas.h"
+#include "gl/context.h"
+#include "io/image.h"
+#include "io/mesh_io.h"
+#include "render/camera.h"
+#include "render/renderer.h"
+#include "suite_common.h"
+
+namespace {
+
+constexpr int kSize = 512;
+constexpr float kYaws[] = {50.0f, 140.0f, 230.0f, 320.0f};
+constexpr float kPitch = 20.0f;
+
+struct Frames {
+    std::vector<nm::Image> images;
+    double wallMs = 0, cpuMs = 0;
+};
+
+// Warm-up frame per camera (llvmpipe compiles shader variants on first use), then `repeat` timed frames.
+Frames renderAll(nm::gl::Context& gl, nm::render::Renderer& r, const std::vector<nm::render::Camera>& cameras, int repeat) {
+    Frames f;
+    for (const auto& c : cameras) f.images.push_back(r.renderImage(c, {}));
+    const suite::Timer t;
+    for (int i = 0; i < repeat; ++i)
+        for (const auto& c : cameras) {
+            r.render(c, {});
+            gl.present();
+        }
+    const double frames = double(repeat) * double(cameras.size());
+    f.wallMs = 1000.0 * t.wall() / frames;
+    f.cpuMs = 1000.0 * t.cpu() / frames;
+    return f;
+}
+
+double luma(const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
+
+struct ImageError {
+    double psnr = 0, dssim = 0;
+};
+
+ImageError compare(const std::vector<nm::Image>& a, const std::vector<nm::Image>& ref) {
+    double squared = 0, count = 0, ssimSum = 0, windows = 0;
+    const double c1 = 0.01 * 0.01, c2 = 0.03 * 0.03;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+        const nm::Image &x = a[k], &y = ref[k];
+        for (int j = 0; j < x.height; ++j)
+            for (int i = 0; i < x.width; ++i)
+                for (int c = 0; c < 3; ++c) {
+                    const double d = double(x.at(i, j)[c]) - y.at(i, j)[c];
+                    squared += d * d;
+                    count += 1;
+                }
+        for (int j = 0; j + 8 <= x.height; j += 4)
+            for (int i = 0; i + 8 <= x.width; i += 4) {
+                double mx = 0, my = 0, sxx = 0, syy = 0, sxy = 0;
+                for (int v = 0; v < 8; ++v)
+                    for (int u = 0; u < 8; ++u) {
+                        const double lx = luma(x.at(i + u, j + v)), ly = luma(y.at(i + u, j + v));
+                        mx += lx, my += ly, sxx += lx * lx, syy += ly * ly, sxy += lx * ly;
+                    }
+                mx /= 64, my /= 64;
+                const double vx = sxx / 64 - mx * mx, vy = syy / 64 - my * my, cxy = sxy / 64 - mx * my;
+                ssimSum += ((2 * mx * my + c1) * (2 * cxy + c2)) / ((mx * mx + my * my + c1) * (vx + vy + c2));
+                windows += 1;
+            }
+    }
+    ImageError e;
+    const double mse = squared / count;
+    e.psnr = mse > 0 ? 10.0 * std::log10(1.0 / mse) : 99.0;
+    e.dssim = 1.0 - ssimSum / windows;
+    return e;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+    const bool quick = suite::hasFlag(argc, argv, "--quick");
+    const std::filesystem::path out = suite::optionValue(argc, argv, "--out", "docs/bench");
+    const std::string images = suite::optionValue(argc, argv, "--images", "");
+    const std::filesystem::path highPath =
+        suite::optionValue(argc, argv, "--high", std::string(NMKIT_SHARED_DATA) + "/models/stanford-bunny.obj");
+    const int repeat = quick ? 2 : 8;
+    const std::vector<int> lods{500, 1000, 2000, 4800, 10000};
+    const std::vector<int> mapSizes = quick ? std::vector<int>{256, 512, 1024} : std::vector<int>{256, 512, 1024, 2048};
+
+    nm::Mesh high = nm::readMesh(highPath);
+    if (!high.hasNormals()) nm::computeSmoothNormals(high);
+    auto gl = nm::gl::createOffscreenContext(kSize, kSize, 1);
+    gl->makeCurrent();
+    std::fprintf(stderr, "suite_render: %s, %zu triangles, %dx%d, %s\n", highPath.string().c_str(), high.triangleCount(),
+                 kSize, kSize, gl->description().c_str());
+    nm::render::Renderer renderer(*gl);
+    std::vector<nm::render::Camera> cameras;
+    for (float yaw : kYaws) cameras.push_back(nm::render::Camera::framing(high, 1.0f, yaw, kPitch));
+
+    auto draw = [&](const nm::Mesh& mesh, const char* effect, const nm::Image* map) {
+        renderer.setMesh(mesh);
+        if (map) renderer.setTexture("normal-map", *map);
+        renderer.setEffect(effect);
+        return renderAll(*gl, renderer, cameras, repeat);
+    };
+    auto save = [&](const Frames& f, const std::string& name) {
+        if (!images.empty()) nm::writeImage(std::filesystem::path(images) / (name + ".png"), f.images[0]);
+    };
+
+    std::string csv = "kind,triangles,map_size,frame_cpu_ms,frame_wall_ms,psnr_db,dssim,bake_s\n";
+    const Frames reference = draw(high, "phong", nullptr);
+    save(reference, "high-phong");
+    csv += fmt::format("high-phong-reference,{},0,{:.3f},{:.3f},99,0,0\n", high.triangleCount(), reference.cpuMs,
+                       reference.wallMs);
+    const Frames highGouraud = draw(high, "gouraud", nullptr);
+    save(highGouraud, "high-gouraud");
+    ImageError e = compare(highGouraud.images, reference.images);
+    csv += fmt::format("high-gouraud,{},0,{:.3f},{:.3f},{:.3f},{:.5f},0\n", high.triangleCount(), highGouraud.cpuMs,
+                       highGouraud.wallMs, e.psnr, e.dssim);
+    std::fprintf(stderr, "  high phong %.1f cpu-ms; high gouraud %.1f cpu-ms, PSNR %.2f dB, DSSIM %.4f\n", reference.cpuMs,
+                 highGouraud.cpuMs, e.psnr, e.dssim);
+
+    for (int lod : lods) {
+        nm::SimplifyOptions so;
+        so.targetTriangles = static_cast<std::size_t>(lod);
+        nm::UnwrapOptions uo;
+        uo.size = 512;
+        uo.padding = 4;
+        nm::Mesh low = nm::unwrap(nm::simplify(high, so).mesh, uo).mesh;
+        const std::size_t tris = low.triangleCount();
+        for (const char* effect : {"gouraud", "phong"}) {
+            const Frames f = draw(low, effect, nullptr);
+            e = compare(f.images, reference.images);
+            csv += fmt::format("lod-{},{},0,{:.3f},{:.3f},{:.3f},{:.5f},0\n", effect, tris, f.cpuMs, f.wallMs, e.psnr, e.dssim);
+            if (std::string(effect) == "phong") save(f, fmt::format("lod{}-phong", lod));
+        }
+        for (int size : mapSizes) {
+            nm::bake::Settings s;
+            s.width = s.height = size;
+            s.space = nm::bake::Space::Object;
+            s.dilate = 16;
+            nm::bake::Stats stats;
+            const nm::bake::Maps maps = nm::bake::bake(low, high, s, &stats);
+            const nm::Image map = nm::bake::encodeVectors(maps.normals, maps.coverage, glm::vec3(0.5f));
+            const Frames f = draw(low, "object-space", &map);
+            e = compare(f.images, reference.images);
+            csv += fmt::format("lod-map,{},{},{:.3f},{:.3f},{:.3f},{:.5f},{:.3f}\n", tris, size, f.cpuMs, f.wallMs, e.psnr,
+                               e.dssim, stats.seconds);
+            std::fprintf(stderr, "  lod %5zu + %4d^2 map: %.1f cpu-ms, PSNR %.2f dB, DSSIM %.4f (bake %.2f s)\n", tris, size,
+                         f.cpuMs, e.psnr, e.dssim, stats.seconds);
+            if (size == 1024) save(f, fmt::format("lod{}-map{}", lod, size));
+        }
+    }
+    suite::writeCsv(out / "render.csv", csv);
+    return 0;
+} catch (const std::exception& e) {
+    std::fprintf(stderr, "suite_render: %s\n", e.what());
+    return 1;
+}
