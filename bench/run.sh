@@ -42,10 +42,15 @@ awk -F, 'NR > 1 { k = $1; x = log($2); n[k]++; sx[k] += x; sxx[k] += x * x;
                  printf "%s,%d,%.3f,%.3f\n", k, n[k], (n[k] * sxy[k] - sx[k] * sy[k]) / d, (n[k] * sxw[k] - sx[k] * sw[k]) / d } }' \
   "$scale" >"$out/scale_fit.csv"
 
-# Pareto front of the render runs (lower CPU ms and lower DSSIM), reference excluded.
-{ echo "kind,triangles,map_size,frame_cpu_ms,frame_wall_ms,psnr_db,dssim,bake_s"
-  tail -n +2 "$out/render.csv" | grep -v reference | sort -t, -k4,4g |
-    awk -F, 'BEGIN { best = 1e9 } $7 < best { best = $7; print }'; } >"$out/render_pareto.csv"
+# Pareto fronts of the render runs (lower CPU ms and lower DSSIM: column 7 whole image, 9 interior),
+# the reference excluded.
+for col in 7 9; do
+  { head -1 "$out/render.csv"
+    tail -n +2 "$out/render.csv" | grep -v reference | sort -t, -k4,4g |
+      awk -F, -v c=$col 'BEGIN { best = 1e9 } $c < best { best = $c; print }'; } >"$out/render_pareto_col$col.csv"
+done
+mv "$out/render_pareto_col7.csv" "$out/render_pareto.csv"
+mv "$out/render_pareto_col9.csv" "$out/render_pareto_interior.csv"
 
 elapsed=$(( $(date +%s) - start ))
 { echo "key,value"
@@ -66,13 +71,13 @@ set grid
 
 # --- bake: normal-map time vs error
 set output "bake_normals.png"
-set title "Bake (normal map, object space): time vs error against the analytic heightfield\n(labels: samples per texel; 2.1M-triangle high-poly)"
+set title "Bake (normal map, object space): time vs error against the analytic heightfield\n(labels: samples per texel; 2M-triangle high-poly)"
 set logscale xy
-set xlabel "bake wall time (s)"
+set xlabel "bake CPU time (s, both cores; includes the 2M-triangle BVH build)"
 set ylabel "angle to the footprint-averaged exact normal (deg)"
-plot for [s in "256 512 1024 2048"] "bake_normals.csv" every ::1 using ($1 == s ? $3 : 1/0):7 with linespoints lw 2 pt 7 title s."^2 mean", \
-     for [s in "256 512 1024 2048"] "bake_normals.csv" every ::1 using ($1 == s ? $3 : 1/0):8 with linespoints dt 2 pt 6 title s."^2 p99", \
-     "bake_normals.csv" every ::1 using 3:7:(sprintf("%d", $2)) with labels offset 0.8,0.6 font ",8" notitle
+plot for [s in "256 512 1024 2048"] "bake_normals.csv" every ::1 using ($1 == s ? $4 : 1/0):7 with linespoints lw 2 pt 7 title s."^2 mean", \
+     for [s in "256 512 1024 2048"] "bake_normals.csv" every ::1 using ($1 == s ? $4 : 1/0):8 with linespoints dt 2 pt 6 title s."^2 p99", \
+     "bake_normals.csv" every ::1 using 4:7:(sprintf("%d", $2)) with labels offset 0.8,0.6 font ",8" notitle
 
 # --- bake: occlusion rays vs error, and time vs error
 set output "bake_occlusion.png"
@@ -86,26 +91,37 @@ plot "bake_occlusion_error.csv" every ::1 using 1:3 with linespoints lw 2 pt 7 l
      "" every ::1 using ($2 == 1 ? $1 : 1/0):3:(sprintf("%d", $1)) with labels offset 0,-1.2 tc rgb "#d02020", \
      0.5 / sqrt(x) dt 2 lc rgb "gray" title "1/sqrt(N)"
 set title "time vs RMSE (labels: rays)"
-set xlabel "bake wall time (s)"
+set xlabel "bake CPU time (s, both cores)"
 set ylabel "RMSE of occlusion (0..1)"
-plot "bake_occlusion_time.csv" every ::1 using ($1 == 256 ? $4 : 1/0):8 with linespoints lw 2 pt 7 lc rgb "#3060a0" title "256^2", \
-     "" every ::1 using ($1 == 512 ? $4 : 1/0):8 with linespoints lw 2 pt 5 lc rgb "#30a060" title "512^2", \
-     "" every ::1 using 4:8:(sprintf("%d", $2)) with labels offset 0,-1.2 tc rgb "#d02020" notitle
+plot "bake_occlusion_time.csv" every ::1 using ($1 == 256 ? $5 : 1/0):8 with linespoints lw 2 pt 7 lc rgb "#3060a0" title "256^2", \
+     "" every ::1 using ($1 == 512 ? $5 : 1/0):8 with linespoints lw 2 pt 5 lc rgb "#30a060" title "512^2", \
+     "" every ::1 using 5:8:(sprintf("%d", $2)) with labels offset 0,-1.2 tc rgb "#d02020" notitle
 unset multiplot
 set key outside right top
 
-# --- render: Pareto front
+# --- render: Pareto fronts (whole image, and interior pixels only)
 set output "render_pareto.png"
-set title "Render (bunny, 512x512 llvmpipe, 4 cameras): frame CPU time vs image error\nagainst the 69k-triangle mesh lit per pixel; black line = Pareto front"
+set terminal pngcairo size 1500,640 font ",11"
+set multiplot layout 1,2 title "Render (bunny, 512x512 llvmpipe, 4 cameras): frame CPU time vs error against the 69k-triangle mesh lit per pixel (black: Pareto front; labels: LOD triangles)"
 set logscale xy
+set key inside right top font ",9"
 set xlabel "frame time (process CPU ms per frame, llvmpipe threads included)"
-set ylabel "DSSIM = 1 - SSIM (luminance)"
-plot for [s in "256 512 1024 2048"] "render.csv" every ::1 using (strcol(1) eq "lod-map" && $3 == s ? $4 : 1/0):7 with linespoints pt 7 title "LOD + ".s."^2 map", \
-     "render.csv" every ::1 using (strcol(1) eq "lod-phong" ? $4 : 1/0):7 with linespoints pt 4 dt 3 title "LOD, per-pixel, no map", \
-     "render.csv" every ::1 using (strcol(1) eq "lod-gouraud" ? $4 : 1/0):7 with linespoints pt 6 dt 3 title "LOD, per-vertex, no map", \
-     "render.csv" every ::1 using (strcol(1) eq "high-gouraud" ? $4 : 1/0):7 with points pt 9 ps 2.5 lc rgb "#d02020" title "69k high-poly, per-vertex", \
-     "render.csv" every ::1 using (strcol(1) eq "lod-map" ? $4 : 1/0):7:(sprintf("%d", $2)) with labels offset 0,0.8 font ",8" notitle, \
-     "render_pareto.csv" every ::1 using 4:7 with steps lw 2 lc rgb "black" title "Pareto front"
+do for [panel in "7 9"] {
+  p = int(panel)
+  front = p == 7 ? "render_pareto.csv" : "render_pareto_interior.csv"
+  set title (p == 7 ? "whole image (silhouettes count)" : "interior pixels only (shading)")
+  set ylabel (p == 7 ? "DSSIM = 1 - SSIM (luminance)" : "DSSIM over windows inside both silhouettes")
+  plot for [s in "256 512 1024 2048"] "render.csv" every ::1 using (strcol(1) eq "lod-map" && $3 == s ? $4 : 1/0):p with linespoints pt 7 title "LOD + ".s."^2 map", \
+       "render.csv" every ::1 using (strcol(1) eq "lod-phong" ? $4 : 1/0):p with linespoints pt 4 dt 3 title "LOD, per-pixel, no map", \
+       "render.csv" every ::1 using (strcol(1) eq "lod-gouraud" ? $4 : 1/0):p with linespoints pt 6 dt 3 title "LOD, per-vertex, no map", \
+       "render.csv" every ::1 using (strcol(1) eq "high-gouraud" ? $4 : 1/0):p with points pt 9 ps 2.5 lc rgb "#d02020" title "69k high-poly, per-vertex", \
+       "render.csv" every ::1 using (strcol(1) eq "lod-map" && $3 == 256 ? $4 : 1/0):p:(sprintf("%d", $2)) with labels offset 0,-0.9 font ",8" notitle, \
+       "render.csv" every ::1 using (strcol(1) eq "high-phong-reference" ? $4 : 1/0):(1e-4):("high-poly\nper-pixel\n(reference)") with labels tc rgb "#d02020" font ",8" notitle, \
+       front every ::1 using 4:p with steps lw 2 lc rgb "black" title "Pareto front"
+}
+unset multiplot
+set terminal pngcairo size 1000,640 font ",11"
+set key outside right top font ",11"
 
 set output "render_psnr.png"
 set title "Render (bunny): frame CPU time vs PSNR against the per-pixel-lit high-poly (higher is better)"
@@ -114,7 +130,8 @@ set ylabel "PSNR (dB, RGB, 4 views)"
 plot for [s in "256 512 1024 2048"] "render.csv" every ::1 using (strcol(1) eq "lod-map" && $3 == s ? $4 : 1/0):6 with linespoints pt 7 title "LOD + ".s."^2 map", \
      "render.csv" every ::1 using (strcol(1) eq "lod-phong" ? $4 : 1/0):6 with linespoints pt 4 dt 3 title "LOD, per-pixel, no map", \
      "render.csv" every ::1 using (strcol(1) eq "lod-gouraud" ? $4 : 1/0):6 with linespoints pt 6 dt 3 title "LOD, per-vertex, no map", \
-     "render.csv" every ::1 using (strcol(1) eq "high-gouraud" ? $4 : 1/0):6 with points pt 9 ps 2.5 lc rgb "#d02020" title "69k high-poly, per-vertex"
+     "render.csv" every ::1 using (strcol(1) eq "high-gouraud" ? $4 : 1/0):6 with points pt 9 ps 2.5 lc rgb "#d02020" title "69k high-poly, per-vertex", \
+     "render.csv" every ::1 using (strcol(1) eq "lod-map" ? $4 : 1/0):8 with points pt 1 lc rgb "gray" title "LOD + map, interior pixels only"
 
 # --- scale
 set output "scale.png"

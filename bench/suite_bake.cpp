@@ -1,5 +1,5 @@
-// Bake run time against error (bench/run.sh): a flat square over an analytic heightfield (1024^2 cells,
-// 2.1M triangles, exact vertex normals).
+// Bake run time against error (bench/run.sh): a flat square over an analytic heightfield (1000^2 cells, not commensurate with the texel grids,
+// 2M triangles, exact vertex normals).
 //   bake_normals.csv: map size x samples per texel -> wall/CPU time, rays/s, mean / p99 angle against the
 //     footprint-averaged exact normal (what supersampling converges to) on up to 128^2 texels.
 //   bake_occlusion_error.csv: occlusion rays -> RMSE against a 65,536-ray bake of the same texels
@@ -54,7 +54,7 @@ int main(int argc, char** argv) try {
     const bool quick = suite::hasFlag(argc, argv, "--quick");
     const std::filesystem::path out = suite::optionValue(argc, argv, "--out", "docs/bench");
     const nm::Mesh low = suite::flatSquare();
-    const nm::Mesh high = suite::heightfieldMesh(1024);
+    const nm::Mesh high = suite::heightfieldMesh(1000);
     std::fprintf(stderr, "suite_bake: heightfield %zu triangles%s\n", high.triangleCount(), quick ? " (quick)" : "");
 
     nm::bake::Settings base;
@@ -66,9 +66,10 @@ int main(int argc, char** argv) try {
     const std::vector<int> samples{1, 5, 10, 17, 26, 37};
     const double maxSamples = quick ? 1024.0 * 1024.0 * 5 : 2048.0 * 2048.0 * 37;
     std::string csv = "size,samples,wall_s,cpu_s,rays,rays_per_s,mean_deg,p99_deg,max_deg\n";
-    for (int size : sizes)
+    // The first row (an 8^2 map) is the fixed cost of a bake: mostly Embree's BVH build.
+    for (int size : [&] { std::vector<int> v{8}; v.insert(v.end(), sizes.begin(), sizes.end()); return v; }())
         for (int k : samples) {
-            if (double(size) * size * k > maxSamples) continue;
+            if (double(size) * size * k > maxSamples || (size == 8 && k > 1)) continue;
             nm::bake::Settings s = base;
             s.width = s.height = size;
             s.samples = k;

@@ -3,7 +3,8 @@
 // four cameras and compared with the high-poly mesh lit per pixel (effects/phong) from the same cameras.
 //   render.csv: kind, triangles, map size -> frame time (process CPU ms per frame: llvmpipe's threads
 //     included; and wall ms), PSNR (RGB, over the four images) and DSSIM = 1 - mean SSIM (luminance, 8x8
-//     windows at a stride of 4, the constants of Wang et al. 2004), bake seconds.
+//     windows at a stride of 4, the constants of Wang et al. 2004), the same two over the pixels that are
+//     foreground in both images (shading error without the silhouette), bake seconds.
 // Usage: suite_render [--quick] --out DIR [--images DIR] [--high FILE]
 #include <algorithm>
 #include <memory>
@@ -53,39 +54,56 @@ double luma(const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[
 
 struct ImageError {
     double psnr = 0, dssim = 0;
+    // The same over pixels that are foreground in both images (shading alone, silhouettes left out).
+    double psnrInterior = 0, dssimInterior = 0;
 };
 
+bool foreground(const float* p) {
+    const glm::vec3 bg = nm::render::Lighting{}.background;
+    return std::abs(p[0] - bg.x) > 2e-3f || std::abs(p[1] - bg.y) > 2e-3f || std::abs(p[2] - bg.z) > 2e-3f;
+}
+
 ImageError compare(const std::vector<nm::Image>& a, const std::vector<nm::Image>& ref) {
-    double squared = 0, count = 0, ssimSum = 0, windows = 0;
+    double squared[2] = {0, 0}, count[2] = {0, 0}, ssimSum[2] = {0, 0}, windows[2] = {0, 0};
     const double c1 = 0.01 * 0.01, c2 = 0.03 * 0.03;
     for (std::size_t k = 0; k < a.size(); ++k) {
         const nm::Image &x = a[k], &y = ref[k];
         for (int j = 0; j < x.height; ++j)
-            for (int i = 0; i < x.width; ++i)
+            for (int i = 0; i < x.width; ++i) {
+                const bool inside = foreground(x.at(i, j)) && foreground(y.at(i, j));
                 for (int c = 0; c < 3; ++c) {
                     const double d = double(x.at(i, j)[c]) - y.at(i, j)[c];
-                    squared += d * d;
-                    count += 1;
+                    for (int m = 0; m < (inside ? 2 : 1); ++m) squared[m] += d * d, count[m] += 1;
                 }
+            }
         for (int j = 0; j + 8 <= x.height; j += 4)
             for (int i = 0; i + 8 <= x.width; i += 4) {
                 double mx = 0, my = 0, sxx = 0, syy = 0, sxy = 0;
+                bool inside = true;
                 for (int v = 0; v < 8; ++v)
                     for (int u = 0; u < 8; ++u) {
-                        const double lx = luma(x.at(i + u, j + v)), ly = luma(y.at(i + u, j + v));
+                        const float *px = x.at(i + u, j + v), *py = y.at(i + u, j + v);
+                        inside = inside && foreground(px) && foreground(py);
+                        const double lx = luma(px), ly = luma(py);
                         mx += lx, my += ly, sxx += lx * lx, syy += ly * ly, sxy += lx * ly;
                     }
                 mx /= 64, my /= 64;
                 const double vx = sxx / 64 - mx * mx, vy = syy / 64 - my * my, cxy = sxy / 64 - mx * my;
-                ssimSum += ((2 * mx * my + c1) * (2 * cxy + c2)) / ((mx * mx + my * my + c1) * (vx + vy + c2));
-                windows += 1;
+                const double ssim = ((2 * mx * my + c1) * (2 * cxy + c2)) / ((mx * mx + my * my + c1) * (vx + vy + c2));
+                for (int m = 0; m < (inside ? 2 : 1); ++m) ssimSum[m] += ssim, windows[m] += 1;
             }
     }
+    auto psnr = [](double sq, double n) { return sq > 0 ? 10.0 * std::log10(n / sq) : 99.0; };
     ImageError e;
-    const double mse = squared / count;
-    e.psnr = mse > 0 ? 10.0 * std::log10(1.0 / mse) : 99.0;
-    e.dssim = 1.0 - ssimSum / windows;
+    e.psnr = psnr(squared[0], count[0]);
+    e.dssim = 1.0 - ssimSum[0] / windows[0];
+    e.psnrInterior = psnr(squared[1], count[1]);
+    e.dssimInterior = windows[1] > 0 ? 1.0 - ssimSum[1] / windows[1] : 0.0;
     return e;
+}
+
+std::string errorColumns(const ImageError& e) {
+    return fmt::format("{:.3f},{:.5f},{:.3f},{:.5f}", e.psnr, e.dssim, e.psnrInterior, e.dssimInterior);
 }
 
 }  // namespace
@@ -120,16 +138,16 @@ int main(int argc, char** argv) try {
         if (!images.empty()) nm::writeImage(std::filesystem::path(images) / (name + ".png"), f.images[0]);
     };
 
-    std::string csv = "kind,triangles,map_size,frame_cpu_ms,frame_wall_ms,psnr_db,dssim,bake_s\n";
+    std::string csv = "kind,triangles,map_size,frame_cpu_ms,frame_wall_ms,psnr_db,dssim,psnr_interior_db,dssim_interior,bake_s\n";
     const Frames reference = draw(high, "phong", nullptr);
     save(reference, "high-phong");
-    csv += fmt::format("high-phong-reference,{},0,{:.3f},{:.3f},99,0,0\n", high.triangleCount(), reference.cpuMs,
+    csv += fmt::format("high-phong-reference,{},0,{:.3f},{:.3f},99,0,99,0,0\n", high.triangleCount(), reference.cpuMs,
                        reference.wallMs);
     const Frames highGouraud = draw(high, "gouraud", nullptr);
     save(highGouraud, "high-gouraud");
     ImageError e = compare(highGouraud.images, reference.images);
-    csv += fmt::format("high-gouraud,{},0,{:.3f},{:.3f},{:.3f},{:.5f},0\n", high.triangleCount(), highGouraud.cpuMs,
-                       highGouraud.wallMs, e.psnr, e.dssim);
+    csv += fmt::format("high-gouraud,{},0,{:.3f},{:.3f},{},0\n", high.triangleCount(), highGouraud.cpuMs,
+                       highGouraud.wallMs, errorColumns(e));
     std::fprintf(stderr, "  high phong %.1f cpu-ms; high gouraud %.1f cpu-ms, PSNR %.2f dB, DSSIM %.4f\n", reference.cpuMs,
                  highGouraud.cpuMs, e.psnr, e.dssim);
 
@@ -144,7 +162,7 @@ int main(int argc, char** argv) try {
         for (const char* effect : {"gouraud", "phong"}) {
             const Frames f = draw(low, effect, nullptr);
             e = compare(f.images, reference.images);
-            csv += fmt::format("lod-{},{},0,{:.3f},{:.3f},{:.3f},{:.5f},0\n", effect, tris, f.cpuMs, f.wallMs, e.psnr, e.dssim);
+            csv += fmt::format("lod-{},{},0,{:.3f},{:.3f},{},0\n", effect, tris, f.cpuMs, f.wallMs, errorColumns(e));
             if (std::string(effect) == "phong") save(f, fmt::format("lod{}-phong", lod));
         }
         for (int size : mapSizes) {
@@ -157,10 +175,10 @@ int main(int argc, char** argv) try {
             const nm::Image map = nm::bake::encodeVectors(maps.normals, maps.coverage, glm::vec3(0.5f));
             const Frames f = draw(low, "object-space", &map);
             e = compare(f.images, reference.images);
-            csv += fmt::format("lod-map,{},{},{:.3f},{:.3f},{:.3f},{:.5f},{:.3f}\n", tris, size, f.cpuMs, f.wallMs, e.psnr,
-                               e.dssim, stats.seconds);
-            std::fprintf(stderr, "  lod %5zu + %4d^2 map: %.1f cpu-ms, PSNR %.2f dB, DSSIM %.4f (bake %.2f s)\n", tris, size,
-                         f.cpuMs, e.psnr, e.dssim, stats.seconds);
+            csv += fmt::format("lod-map,{},{},{:.3f},{:.3f},{},{:.3f}\n", tris, size, f.cpuMs, f.wallMs, errorColumns(e),
+                               stats.seconds);
+            std::fprintf(stderr, "  lod %5zu + %4d^2 map: %.1f cpu-ms, PSNR %.2f dB, DSSIM %.4f, interior %.2f dB / %.4f (bake %.2f s)\n",
+                         tris, size, f.cpuMs, e.psnr, e.dssim, e.psnrInterior, e.dssimInterior, stats.seconds);
             if (size == 1024) save(f, fmt::format("lod{}-map{}", lod, size));
         }
     }

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "bake/baker.h"
+#include "bake/calibrate.h"
 #include "command.h"
 #include "core/args.h"
 #include "core/error.h"
@@ -60,6 +61,7 @@ int run(int argc, char** argv) {
     nm::UnwrapOptions unwrap;
     int occlusionRays = 0;
     bool bent = false, json = false;
+    double targetError = 0.0;
     nm::ArgParser args(argv[0], "Simplify, unwrap, bake normal / occlusion / bent-normal maps and export glTF 2.0.");
     args.positional("HIGH", "high-poly input mesh", &input)
         .option("-o", "ASSET", "output .gltf (with .bin and PNG maps beside it) or .glb (required)",
@@ -70,6 +72,8 @@ int run(int argc, char** argv) {
                 })
         .option("--size", "N", "map size and atlas target (default 1024)",
                 [&](const std::string& v) { unwrap.size = nm::parseInt("--size", v, 16, 16384); })
+        .option("--target-error", "DEG", "samples/texel: the fewest whose calibrated mean normal error is under DEG",
+                [&](const std::string& v) { targetError = nm::parseFloat("--target-error", v); })
         .option("--padding", "PX", "texels between uv charts (default 4)",
                 [&](const std::string& v) { unwrap.padding = nm::parseInt("--padding", v, 0, 256); })
         .option("--occlusion", "RAYS", "bake ambient occlusion with RAYS rays",
@@ -104,6 +108,14 @@ int run(int argc, char** argv) {
     settings.occlusionRays = occlusionRays;
     settings.bentRays = bent ? (occlusionRays > 0 ? occlusionRays : 261) : 0;
     settings.dilate = std::max(2, unwrap.padding);
+    if (targetError != 0.0) {
+        nm::bake::CalibrationOptions options;
+        options.targetDegrees = targetError;
+        const nm::bake::Calibration c = nm::bake::calibrateSamples(low, high, settings, options);
+        if (!json) std::fputs(c.explanation.c_str(), stderr);
+        settings.samples = c.chosenSamples;
+        stages.done("calibrate", fmt::format("{} samples/texel for {:.3g} deg", c.chosenSamples, targetError));
+    }
     nm::bake::Stats stats;
     const nm::bake::Maps maps = nm::bake::bake(low, high, settings, &stats);
     stages.done("bake", fmt::format("{} texels, {} hits, {} misses, {} occlusion rays", stats.coveredTexels,
