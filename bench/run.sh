@@ -1,18 +1,21 @@
 #!/usr/bin/env bash
 # The run-time-vs-error suite: builds bench/suite_*.cpp, runs them, writes CSV files and gnuplot PNGs
-# into docs/bench/ (see docs/bench/README.md).  Usage: bash bench/run.sh [--quick]
+# into docs/bench/ (see docs/bench/README.md).  Usage: bash bench/run.sh [--quick | --plot-only]
 # --quick: smaller grids (a few minutes on 2 idle cores); the full run adds 2048^2 maps, 37 samples at
 # every size, 512^2 occlusion and the 3M / 10M-triangle scale points.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 quick=""
+measure=1
 [[ "${1:-}" == "--quick" ]] && quick=--quick
+[[ "${1:-}" == "--plot-only" ]] && measure=0
 build="$root/build"
-out="$root/docs/bench"
+out="${NMKIT_BENCH_OUT:-$root/docs/bench}"  # NMKIT_BENCH_OUT: write elsewhere (e.g. a trial full run)
 images="$build/bench-images"
 mkdir -p "$out" "$images"
 command -v gnuplot >/dev/null || { echo "bench/run.sh: gnuplot is missing (scripts/install-deps.sh installs gnuplot-nox)" >&2; exit 1; }
 
+if (( measure )); then
 [[ -f "$build/build.ninja" ]] || cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 ninja -C "$build" -j2 suite_bake suite_render suite_scale
 bin="$build/bin"
@@ -32,15 +35,19 @@ for n in $sizes; do
     "$bin/suite_scale" --what "$what" --triangles "$n" | tee -a "$scale.tmp"
   done
 done
-mv "$scale.tmp" "$scale"
+# Grouped by measurement so the plot's lines run through each group.
+{ head -1 "$scale.tmp"; tail -n +2 "$scale.tmp" | sort -t, -k1,1 -k2,2n; } >"$scale"
+rm "$scale.tmp"
 
-# Log-log least-squares slope of CPU and wall time against triangles, per measurement.
-awk -F, 'NR > 1 { k = $1; x = log($2); n[k]++; sx[k] += x; sxx[k] += x * x;
-                  y = log($4); sy[k] += y; sxy[k] += x * y; w = log($3); sw[k] += w; sxw[k] += x * w }
-         END { print "what,points,slope_cpu,slope_wall";
-               for (k in n) { d = n[k] * sxx[k] - sx[k] * sx[k];
+# Log-log least-squares slope of CPU and wall time against triangles, per measurement: over all points
+# and over the points from 100k triangles up (where fixed costs no longer dominate).
+awk -F, 'function add(k) { x = log($2); n[k]++; sx[k] += x; sxx[k] += x * x; y = log($4); sxy[k] += x * y; sy[k] += y;
+                           w = log($3); sw[k] += w; sxw[k] += x * w }
+         NR > 1 { add($1 ",all"); if ($2 >= 99000) add($1 ",from_100k") }
+         END { print "what,range,points,slope_cpu,slope_wall";
+               for (k in n) { d = n[k] * sxx[k] - sx[k] * sx[k]; if (d <= 0) continue;
                  printf "%s,%d,%.3f,%.3f\n", k, n[k], (n[k] * sxy[k] - sx[k] * sy[k]) / d, (n[k] * sxw[k] - sx[k] * sw[k]) / d } }' \
-  "$scale" >"$out/scale_fit.csv"
+  "$scale" | sort >"$out/scale_fit.csv"
 
 # Pareto fronts of the render runs (lower CPU ms and lower DSSIM: column 7 whole image, 9 interior),
 # the reference excluded.
@@ -61,6 +68,7 @@ elapsed=$(( $(date +%s) - start ))
   echo "load_before,$load_before"
   echo "load_after,$(cut -d' ' -f1-3 /proc/loadavg)"
   echo "suite_seconds,$elapsed"; } >"$out/machine.csv"
+fi
 
 cd "$out"
 gnuplot <<'GP'
@@ -71,16 +79,31 @@ set grid
 
 # --- bake: normal-map time vs error
 set output "bake_normals.png"
-set title "Bake (normal map, object space): time vs error against the analytic heightfield\n(labels: samples per texel; 2M-triangle high-poly)"
+set terminal pngcairo size 1500,640 font ",11"
+set multiplot layout 1,2 title "Bake (normal map, object space, 2M-triangle analytic heightfield): CPU time vs error; labels: samples per texel"
 set logscale xy
-set xlabel "bake CPU time (s, both cores; includes the 2M-triangle BVH build)"
+set key inside right top font ",9"
+set xlabel "bake CPU time (s, both cores; includes the BVH build)"
+set title "against the exact normal (includes the high-poly's own faceting)"
 set ylabel "angle to the footprint-averaged exact normal (deg)"
-plot for [s in "256 512 1024 2048"] "bake_normals.csv" every ::1 using ($1 == s ? $4 : 1/0):7 with linespoints lw 2 pt 7 title s."^2 mean", \
-     for [s in "256 512 1024 2048"] "bake_normals.csv" every ::1 using ($1 == s ? $4 : 1/0):8 with linespoints dt 2 pt 6 title s."^2 p99", \
-     "bake_normals.csv" every ::1 using 4:7:(sprintf("%d", $2)) with labels offset 0.8,0.6 font ",8" notitle
+sizes = "256 512 1024 2048"
+plot for [i=1:4] "bake_normals.csv" every ::1 using ($1 == word(sizes, i) + 0 ? $4 : 1/0):7 with linespoints lw 2 pt 7 lc i title word(sizes, i)."^2 mean", \
+     for [i=1:4] "bake_normals.csv" every ::1 using ($1 == word(sizes, i) + 0 ? $4 : 1/0):8 with linespoints dt 2 pt 6 lc i title word(sizes, i)."^2 p99", \
+     "bake_normals.csv" every ::1 using ($1 == 8 ? $4 : 1/0):(0.002):("fixed cost\n(8^2 bake)") with labels tc rgb "gray" notitle, \
+     "bake_normals.csv" every ::1 using ($1 > 8 ? $4 : 1/0):7:(sprintf("%d", $2)) with labels offset 0.8,0.6 font ",8" notitle
+set title "against the high-poly mesh's own interpolated normal (the baker's error)"
+set ylabel "angle to the footprint-averaged mesh normal (deg)"
+plot for [i=1:4] "bake_normals.csv" every ::1 using ($1 == word(sizes, i) + 0 ? $4 : 1/0):10 with linespoints lw 2 pt 7 lc i title word(sizes, i)."^2 mean", \
+     for [i=1:4] "bake_normals.csv" every ::1 using ($1 == word(sizes, i) + 0 ? $4 : 1/0):11 with linespoints dt 2 pt 6 lc i title word(sizes, i)."^2 p99", \
+     "bake_normals.csv" every ::1 using ($1 == 8 ? $4 : 1/0):(0.002):("fixed cost\n(8^2 bake)") with labels tc rgb "gray" notitle, \
+     "bake_normals.csv" every ::1 using ($1 > 8 ? $4 : 1/0):10:(sprintf("%d", $2)) with labels offset 0.8,0.6 font ",8" notitle
+unset multiplot
+set terminal pngcairo size 1000,640 font ",11"
+set key outside right top font ",11"
 
 # --- bake: occlusion rays vs error, and time vs error
 set output "bake_occlusion.png"
+set terminal pngcairo size 1500,640 font ",11"
 set multiplot layout 1,2 title "Bake (ambient occlusion): error against a 65,536-ray reference; ATI NormalMapper's ray counts in red"
 unset key
 set title "RMSE vs rays per texel"
@@ -97,6 +120,7 @@ plot "bake_occlusion_time.csv" every ::1 using ($1 == 256 ? $5 : 1/0):8 with lin
      "" every ::1 using ($1 == 512 ? $5 : 1/0):8 with linespoints lw 2 pt 5 lc rgb "#30a060" title "512^2", \
      "" every ::1 using 5:8:(sprintf("%d", $2)) with labels offset 0,-1.2 tc rgb "#d02020" notitle
 unset multiplot
+set terminal pngcairo size 1000,640 font ",11"
 set key outside right top
 
 # --- render: Pareto fronts (whole image, and interior pixels only)
@@ -140,8 +164,8 @@ set logscale xy
 set xlabel "high-poly triangles"
 set ylabel "seconds (bake: whole 512^2 bake; render: per 512x512 frame)"
 set y2label "peak RSS (MiB)"
-set y2tics
 set logscale y2
+set y2tics (100, 150, 200, 300, 500, 700, 1000, 2000, 5000, 10000)
 plot "scale.csv" every ::1 using (strcol(1) eq "bake" ? $2 : 1/0):4 with linespoints lw 2 pt 7 title "bake CPU s", \
      "" every ::1 using (strcol(1) eq "bake" ? $2 : 1/0):3 with linespoints dt 2 pt 6 title "bake wall s", \
      "" every ::1 using (strcol(1) eq "render" ? $2 : 1/0):4 with linespoints lw 2 pt 5 title "render CPU s/frame", \
@@ -149,4 +173,4 @@ plot "scale.csv" every ::1 using (strcol(1) eq "bake" ? $2 : 1/0):4 with linespo
      "" every ::1 using (strcol(1) eq "bake" ? $2 : 1/0):5 axes x1y2 with linespoints dt 3 lc rgb "gray" pt 7 title "bake peak RSS", \
      "" every ::1 using (strcol(1) eq "render" ? $2 : 1/0):5 axes x1y2 with linespoints dt 3 lc rgb "black" pt 5 title "render peak RSS"
 GP
-echo "bench/run.sh ${quick:-full}: ${elapsed} s of measurements; CSV and PNG files in $out"
+echo "bench/run.sh: CSV and PNG files in $out ($(grep suite_seconds "$out/machine.csv" | cut -d, -f2) s of measurements)"

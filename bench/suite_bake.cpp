@@ -1,7 +1,8 @@
 // Bake run time against error (bench/run.sh): a flat square over an analytic heightfield (1000^2 cells, not commensurate with the texel grids,
 // 2M triangles, exact vertex normals).
 //   bake_normals.csv: map size x samples per texel -> wall/CPU time, rays/s, mean / p99 angle against the
-//     footprint-averaged exact normal (what supersampling converges to) on up to 128^2 texels.
+//     footprint-averaged exact normal (what supersampling converges to) on up to 128^2 texels, and the
+//     same against the footprint-averaged normal of the high-poly mesh itself (without its faceting).
 //   bake_occlusion_error.csv: occlusion rays -> RMSE against a 65,536-ray bake of the same texels
 //     (a small map: the estimator's error per texel does not depend on the map size).
 //   bake_occlusion_time.csv: map size x occlusion rays -> wall/CPU time, rays/s.
@@ -25,20 +26,7 @@ struct AngleError {
     double mean = 0, p99 = 0, max = 0;
 };
 
-AngleError normalError(const nm::bake::Maps& maps) {
-    const int size = maps.width, m = std::min(size, 128), q = 12;
-    std::vector<double> errors;
-    for (int j = 0; j < m; ++j)
-        for (int i = 0; i < m; ++i) {
-            const int x = i * size / m + size / (2 * m), y = j * size / m + size / (2 * m);
-            glm::dvec3 mean(0.0);
-            for (int b = 0; b < q; ++b)
-                for (int a = 0; a < q; ++a)
-                    mean += suite::Heightfield::normal((x + (a + 0.5) / q) / size, 1.0 - (y + (b + 0.5) / q) / size);
-            const float* p = maps.normals.at(x, y);
-            const double c = glm::dot(glm::normalize(mean), glm::normalize(glm::dvec3(p[0], p[1], p[2])));
-            errors.push_back(std::acos(std::clamp(c, -1.0, 1.0)) * 57.29577951308232);
-        }
+AngleError summarise(std::vector<double> errors) {
     std::sort(errors.begin(), errors.end());
     AngleError e;
     for (double d : errors) e.mean += d;
@@ -48,13 +36,51 @@ AngleError normalError(const nm::bake::Maps& maps) {
     return e;
 }
 
+// The normal of the high-poly mesh itself at (x, y): vertex normals interpolated over the grid triangle
+// (a, b, d) or (a, d, c) of suite::heightfieldMesh, then normalised as the baker does.
+glm::dvec3 meshNormal(const nm::Mesh& high, int cells, double x, double y) {
+    const int i = std::clamp(static_cast<int>(x * cells), 0, cells - 1), j = std::clamp(static_cast<int>(y * cells), 0, cells - 1);
+    const double fx = x * cells - i, fy = y * cells - j;
+    const std::size_t a = std::size_t(j) * (cells + 1) + i, b = a + 1, c = a + cells + 1, d = c + 1;
+    auto n = [&](std::size_t v) { return glm::dvec3(high.normals[v]); };
+    const glm::dvec3 r = fx >= fy ? (1 - fx) * n(a) + (fx - fy) * n(b) + fy * n(d) : (1 - fy) * n(a) + (fy - fx) * n(c) + fx * n(d);
+    return glm::normalize(r);
+}
+
+// Against the exact normal (analytic truth, including the high-poly's own faceting) and against the
+// high-poly mesh's interpolated normal (the baker's own error), both averaged over the texel footprint.
+std::pair<AngleError, AngleError> normalError(const nm::bake::Maps& maps, const nm::Mesh& high, int cells) {
+    const int size = maps.width, m = std::min(size, 128), q = 12;
+    std::vector<double> errors, meshErrors;
+    for (int j = 0; j < m; ++j)
+        for (int i = 0; i < m; ++i) {
+            const int x = i * size / m + size / (2 * m), y = j * size / m + size / (2 * m);
+            glm::dvec3 mean(0.0), meshMean(0.0);
+            for (int b = 0; b < q; ++b)
+                for (int a = 0; a < q; ++a) {
+                    const double u = (x + (a + 0.5) / q) / size, v = 1.0 - (y + (b + 0.5) / q) / size;
+                    mean += suite::Heightfield::normal(u, v);
+                    meshMean += meshNormal(high, cells, u, v);
+                }
+            const float* p = maps.normals.at(x, y);
+            const glm::dvec3 baked = glm::normalize(glm::dvec3(p[0], p[1], p[2]));
+            auto degrees = [&](const glm::dvec3& t) {
+                return std::acos(std::clamp(glm::dot(glm::normalize(t), baked), -1.0, 1.0)) * 57.29577951308232;
+            };
+            errors.push_back(degrees(mean));
+            meshErrors.push_back(degrees(meshMean));
+        }
+    return {summarise(errors), summarise(meshErrors)};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) try {
     const bool quick = suite::hasFlag(argc, argv, "--quick");
     const std::filesystem::path out = suite::optionValue(argc, argv, "--out", "docs/bench");
     const nm::Mesh low = suite::flatSquare();
-    const nm::Mesh high = suite::heightfieldMesh(1000);
+    const int cells = 1000;
+    const nm::Mesh high = suite::heightfieldMesh(cells);
     std::fprintf(stderr, "suite_bake: heightfield %zu triangles%s\n", high.triangleCount(), quick ? " (quick)" : "");
 
     nm::bake::Settings base;
@@ -65,7 +91,7 @@ int main(int argc, char** argv) try {
     const std::vector<int> sizes = quick ? std::vector<int>{256, 512, 1024} : std::vector<int>{256, 512, 1024, 2048};
     const std::vector<int> samples{1, 5, 10, 17, 26, 37};
     const double maxSamples = quick ? 1024.0 * 1024.0 * 5 : 2048.0 * 2048.0 * 37;
-    std::string csv = "size,samples,wall_s,cpu_s,rays,rays_per_s,mean_deg,p99_deg,max_deg\n";
+    std::string csv = "size,samples,wall_s,cpu_s,rays,rays_per_s,mean_deg,p99_deg,max_deg,mesh_mean_deg,mesh_p99_deg\n";
     // The first row (an 8^2 map) is the fixed cost of a bake: mostly Embree's BVH build.
     for (int size : [&] { std::vector<int> v{8}; v.insert(v.end(), sizes.begin(), sizes.end()); return v; }())
         for (int k : samples) {
@@ -77,11 +103,11 @@ int main(int argc, char** argv) try {
             const suite::Timer t;
             const nm::bake::Maps maps = nm::bake::bake(low, high, s, &stats);
             const double wall = t.wall(), cpu = t.cpu();
-            const AngleError e = normalError(maps);
-            csv += fmt::format("{},{},{:.4f},{:.4f},{},{:.4g},{:.5f},{:.5f},{:.5f}\n", size, k, wall, cpu, stats.rays,
-                               double(stats.rays) / wall, e.mean, e.p99, e.max);
-            std::fprintf(stderr, "  normals %4d^2 x %2d: %.2f s wall, %.2f s cpu, mean %.4f p99 %.4f deg\n", size, k, wall,
-                         cpu, e.mean, e.p99);
+            const auto [e, em] = normalError(maps, high, cells);
+            csv += fmt::format("{},{},{:.4f},{:.4f},{},{:.4g},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f}\n", size, k, wall, cpu,
+                               stats.rays, double(stats.rays) / wall, e.mean, e.p99, e.max, em.mean, em.p99);
+            std::fprintf(stderr, "  normals %4d^2 x %2d: %.2f s wall, %.2f s cpu, mean %.4f p99 %.4f deg; vs mesh %.4f / %.4f\n",
+                         size, k, wall, cpu, e.mean, e.p99, em.mean, em.p99);
         }
     suite::writeCsv(out / "bake_normals.csv", csv);
 

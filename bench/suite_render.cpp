@@ -115,7 +115,8 @@ int main(int argc, char** argv) try {
     const std::filesystem::path highPath =
         suite::optionValue(argc, argv, "--high", std::string(NMKIT_SHARED_DATA) + "/models/stanford-bunny.obj");
     const int repeat = quick ? 2 : 8;
-    const std::vector<int> lods{500, 1000, 2000, 4800, 10000};
+    const std::vector<int> lods = quick ? std::vector<int>{500, 1000, 2000, 4800, 10000}
+                                        : std::vector<int>{500, 1000, 2000, 4800, 10000, 20000};
     const std::vector<int> mapSizes = quick ? std::vector<int>{256, 512, 1024} : std::vector<int>{256, 512, 1024, 2048};
 
     nm::Mesh high = nm::readMesh(highPath);
