@@ -44,10 +44,9 @@ rm "$scale.tmp"
 awk -F, 'function add(k) { x = log($2); n[k]++; sx[k] += x; sxx[k] += x * x; y = log($4); sxy[k] += x * y; sy[k] += y;
                            w = log($3); sw[k] += w; sxw[k] += x * w }
          NR > 1 { add($1 ",all"); if ($2 >= 99000) add($1 ",from_100k") }
-         END { print "what,range,points,slope_cpu,slope_wall";
-               for (k in n) { d = n[k] * sxx[k] - sx[k] * sx[k]; if (d <= 0) continue;
+         END { for (k in n) { d = n[k] * sxx[k] - sx[k] * sx[k]; if (d <= 0) continue;
                  printf "%s,%d,%.3f,%.3f\n", k, n[k], (n[k] * sxy[k] - sx[k] * sy[k]) / d, (n[k] * sxw[k] - sx[k] * sw[k]) / d } }' \
-  "$scale" | sort >"$out/scale_fit.csv"
+  "$scale" | sort | { echo "what,range,points,slope_cpu,slope_wall"; cat; } >"$out/scale_fit.csv"
 
 # Pareto fronts of the render runs (lower CPU ms and lower DSSIM: column 7 whole image, 9 interior),
 # the reference excluded.
