@@ -1,6 +1,6 @@
 // Render run time against image error (bench/run.sh): the Stanford bunny (69k triangles) simplified to
 // LODs, unwrapped and baked (object space) at several map sizes, rendered offscreen on OSMesa/llvmpipe from
-// four cameras and compared with the high-poly mesh lit per pixel (effects/phong) from the same cameras.
+// four cameras and compared with the high-poly mesh lit per pixel (effects/per-pixel) from the same cameras.
 //   render.csv: kind, triangles, map size -> frame time (process CPU ms per frame: llvmpipe's threads
 //     included; and wall ms), PSNR (RGB, over the four images) and DSSIM = 1 - mean SSIM (luminance, 8x8
 //     windows at a stride of 4, the constants of Wang et al. 2004), the same two over the pixels that are
@@ -140,7 +140,7 @@ int main(int argc, char** argv) try {
     };
 
     std::string csv = "kind,triangles,map_size,frame_cpu_ms,frame_wall_ms,psnr_db,dssim,psnr_interior_db,dssim_interior,bake_s\n";
-    const Frames reference = draw(high, "phong", nullptr);
+    const Frames reference = draw(high, "per-pixel", nullptr);
     save(reference, "high-phong");
     csv += fmt::format("high-phong-reference,{},0,{:.3f},{:.3f},99,0,99,0,0\n", high.triangleCount(), reference.cpuMs,
                        reference.wallMs);
@@ -160,11 +160,14 @@ int main(int argc, char** argv) try {
         uo.padding = 4;
         nm::Mesh low = nm::unwrap(nm::simplify(high, so).mesh, uo).mesh;
         const std::size_t tris = low.triangleCount();
-        for (const char* effect : {"gouraud", "phong"}) {
+        // Kinds lod-gouraud (per vertex) and lod-phong (effects/per-pixel), no map.
+        for (const char* effect : {"gouraud", "per-pixel"}) {
+            const bool perPixel = std::string(effect) == "per-pixel";
             const Frames f = draw(low, effect, nullptr);
             e = compare(f.images, reference.images);
-            csv += fmt::format("lod-{},{},0,{:.3f},{:.3f},{},0\n", effect, tris, f.cpuMs, f.wallMs, errorColumns(e));
-            if (std::string(effect) == "phong") save(f, fmt::format("lod{}-phong", lod));
+            csv += fmt::format("lod-{},{},0,{:.3f},{:.3f},{},0\n", perPixel ? "phong" : "gouraud", tris, f.cpuMs, f.wallMs,
+                               errorColumns(e));
+            if (perPixel) save(f, fmt::format("lod{}-phong", lod));
         }
         for (int size : mapSizes) {
             nm::bake::Settings s;

@@ -2,7 +2,7 @@
 // (getrusage ru_maxrss) belongs to that measurement alone. The high-poly is the analytic heightfield of
 // suite_bake at cells x cells (2 cells^2 triangles).
 //   --what bake:   a 512^2 object-space bake of the flat square from it (BVH build, raster, rays, dilation)
-//   --what render: the heightfield lit per pixel (effects/phong), 512x512 offscreen on llvmpipe
+//   --what render: the heightfield lit per pixel (effects/per-pixel), 512x512 offscreen on llvmpipe
 // Prints one CSV row: what,triangles,wall_s,cpu_s,peak_rss_mib (render: per frame, after a warm-up frame).
 // Usage: suite_scale --what bake|render --triangles N [--header]
 #include <cmath>
@@ -37,7 +37,7 @@ int main(int argc, char** argv) try {
         gl->makeCurrent();
         nm::render::Renderer r(*gl);
         r.setMesh(high);
-        r.setEffect("phong");
+        r.setEffect("per-pixel");
         const auto camera = nm::render::Camera::framing(high, 1.0f, 30.0f, 40.0f);
         r.render(camera, {});  // uploads the mesh, compiles the variant
         gl->present();

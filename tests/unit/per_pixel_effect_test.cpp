@@ -1,4 +1,4 @@
-// effects/phong (per-pixel lighting from the interpolated mesh normals, the render benchmark's
+// effects/per-pixel (per-pixel lighting from the interpolated mesh normals, the render benchmark's
 // reference): on a coarse sphere it must shade closer to a dense sphere than per-vertex lighting does,
 // and on the dense sphere both must nearly agree (per-vertex lighting converges to per-pixel).
 #include <cmath>
@@ -44,16 +44,16 @@ double meanDifference(const nm::Image& a, const nm::Image& b) {
     return sum / double(n);
 }
 
-TEST(PhongEffect, PerPixelLightingConvergesFasterThanPerVertex) {
+TEST(PerPixelEffect, PerPixelLightingConvergesFasterThanPerVertex) {
     const nm::Mesh dense = nm::test::closedSphere(48, 1.0f, false);
-    const nm::Image reference = draw(dense, "phong");
+    const nm::Image reference = draw(dense, "per-pixel");
     for (int subdivisions : {3, 6, 10}) {
         const nm::Mesh coarse = nm::test::closedSphere(subdivisions, 1.0f, false);
-        const double phongCoarse = meanDifference(draw(coarse, "phong"), reference);
+        const double perPixelCoarse = meanDifference(draw(coarse, "per-pixel"), reference);
         const double gouraudCoarse = meanDifference(draw(coarse, "gouraud"), reference);
-        std::printf("  %2d subdivisions: mean |difference| to the dense per-pixel sphere: phong %.4f, gouraud %.4f\n",
-                    subdivisions, phongCoarse, gouraudCoarse);
-        EXPECT_LT(phongCoarse, 0.75 * gouraudCoarse);  // measured 0.52-0.64: silhouettes and facets are common to both
+        std::printf("  %2d subdivisions: mean |difference| to the dense per-pixel sphere: per-pixel %.4f, gouraud %.4f\n",
+                    subdivisions, perPixelCoarse, gouraudCoarse);
+        EXPECT_LT(perPixelCoarse, 0.75 * gouraudCoarse);  // measured 0.52-0.64: silhouettes and facets are common to both
     }
     const double gouraudDense = meanDifference(draw(dense, "gouraud"), reference);
     std::printf("  dense gouraud %.5f\n", gouraudDense);
