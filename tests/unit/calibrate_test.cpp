@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -11,6 +14,9 @@
 #include "bake/calibrate.h"
 #include "bake_meshes.h"
 #include "core/error.h"
+#include "io/image.h"
+#include "io/mesh_io.h"
+#include "support/test_data.h"
 
 namespace {
 
@@ -97,6 +103,24 @@ TEST(Calibrate, RejectsNonPositiveTarget) {
     nm::bake::CalibrationOptions options;
     options.targetDegrees = 0.0;
     EXPECT_THROW(nm::bake::calibrateSamples(field().low, field().high, settingsFor(32), options), nm::Error);
+}
+
+// nmkit bake --target-error: prints the calibration and bakes with the chosen sample count.
+TEST(Calibrate, BakeCommandReportsItsChoice) {
+    const auto dir = nm::test::scratchDir();
+    nm::writeMesh(dir / "low.obj", field().low);
+    nm::writeMesh(dir / "high.obj", field().high);
+    const std::string command = std::string(NMKIT_BIN_DIR) + "/nmkit bake " + (dir / "low.obj").string() + " " +
+                                (dir / "high.obj").string() + " --space object --size 48 --target-error 0.1 -o " +
+                                (dir / "n.png").string() + " 2>" + (dir / "stderr.txt").string();
+    ASSERT_EQ(std::system(command.c_str()), 0);
+    std::stringstream text;
+    text << std::ifstream(dir / "stderr.txt").rdbuf();
+    // The calibration map is never larger than the map; 48^2 texels with 17 samples each were baked.
+    EXPECT_NE(text.str().find("calibration: 48x48 texels with the footprint of a 48x48 map"), std::string::npos) << text.str();
+    EXPECT_NE(text.str().find("chose 17 samples/texel"), std::string::npos) << text.str();
+    EXPECT_NE(text.str().find(" 39168 hits"), std::string::npos) << text.str();
+    EXPECT_EQ(nm::readImage(dir / "n.png").width, 48);
 }
 
 }  // namespace
