@@ -24,6 +24,7 @@ load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 
 "$bin/suite_bake" $quick --out "$out"
 "$bin/suite_render" $quick --out "$out" --images "$images"
+"$bin/suite_render" $quick --out "$out" --images "$images" --model ring
 
 # Scale: one process per point so each peak RSS is its own.
 sizes="10000 30000 100000 300000 1000000"
@@ -50,13 +51,14 @@ awk -F, 'function add(k) { x = log($2); n[k]++; sx[k] += x; sxx[k] += x * x; y =
 
 # Pareto fronts of the render runs (lower CPU ms and lower DSSIM: column 7 whole image, 9 interior),
 # the reference excluded.
-for col in 7 9; do
-  { head -1 "$out/render.csv"
-    tail -n +2 "$out/render.csv" | grep -v reference | sort -t, -k4,4g |
-      awk -F, -v c=$col 'BEGIN { best = 1e9 } $c < best { best = $c; print }'; } >"$out/render_pareto_col$col.csv"
+for base in render render_ring; do
+  for col in 7 9; do
+    suffix=$([[ $col == 7 ]] && echo "" || echo "_interior")
+    { head -1 "$out/$base.csv"
+      tail -n +2 "$out/$base.csv" | grep -v reference | sort -t, -k4,4g |
+        awk -F, -v c=$col 'BEGIN { best = 1e9 } $c < best { best = $c; print }'; } >"$out/${base}_pareto$suffix.csv"
+  done
 done
-mv "$out/render_pareto_col7.csv" "$out/render_pareto.csv"
-mv "$out/render_pareto_col9.csv" "$out/render_pareto_interior.csv"
 
 elapsed=$(( $(date +%s) - start ))
 { echo "key,value"
@@ -123,38 +125,43 @@ set terminal pngcairo size 1000,640 font ",11"
 set key outside right top
 
 # --- render: Pareto fronts (whole image, and interior pixels only)
-set output "render_pareto.png"
+do for [base in "render render_ring"] {
+data = base.".csv"
+what = base eq "render" ? "bunny, 69k triangles" : "procedural embossed ring, 1.15M triangles"
+set output base."_pareto.png"
 set terminal pngcairo size 1500,640 font ",11"
-set multiplot layout 1,2 title "Render (bunny, 512x512 llvmpipe, 4 cameras): frame CPU time vs error against the 69k-triangle mesh lit per pixel (black: Pareto front; labels: LOD triangles)"
+set multiplot layout 1,2 title "Render (".what.", 512x512 llvmpipe, 4 cameras): frame CPU time vs error against the high-poly lit per pixel (black: Pareto front; labels: LOD triangles)"
 set logscale xy
 set key inside right top font ",9"
 set xlabel "frame time (process CPU ms per frame, llvmpipe threads included)"
 do for [panel in "7 9"] {
   p = int(panel)
-  front = p == 7 ? "render_pareto.csv" : "render_pareto_interior.csv"
+  front = p == 7 ? base."_pareto.csv" : base."_pareto_interior.csv"
   set title (p == 7 ? "whole image (silhouettes count)" : "interior pixels only (shading)")
   set ylabel (p == 7 ? "DSSIM = 1 - SSIM (luminance)" : "DSSIM over windows inside both silhouettes")
-  plot for [s in "256 512 1024 2048"] "render.csv" every ::1 using (strcol(1) eq "lod-map" && $3 == s ? $4 : 1/0):p with linespoints pt 7 title "LOD + ".s."^2 map", \
-       "render.csv" every ::1 using (strcol(1) eq "lod-phong" ? $4 : 1/0):p with linespoints pt 4 dt 3 title "LOD, per-pixel, no map", \
-       "render.csv" every ::1 using (strcol(1) eq "lod-gouraud" ? $4 : 1/0):p with linespoints pt 6 dt 3 title "LOD, per-vertex, no map", \
-       "render.csv" every ::1 using (strcol(1) eq "high-gouraud" ? $4 : 1/0):p with points pt 9 ps 2.5 lc rgb "#d02020" title "69k high-poly, per-vertex", \
-       "render.csv" every ::1 using (strcol(1) eq "lod-map" && $3 == 256 ? $4 : 1/0):p:(sprintf("%d", $2)) with labels offset 0,-0.9 font ",8" notitle, \
-       "render.csv" every ::1 using (strcol(1) eq "high-phong-reference" ? $4 : 1/0):(1e-4):("high-poly\nper-pixel\n(reference)") with labels tc rgb "#d02020" font ",8" notitle, \
+  plot for [s in "256 512 1024 2048"] data every ::1 using (strcol(1) eq "lod-map" && $3 == s ? $4 : 1/0):p with linespoints pt 7 title "LOD + ".s."^2 map", \
+       data every ::1 using (strcol(1) eq "lod-phong" ? $4 : 1/0):p with linespoints pt 4 dt 3 title "LOD, per-pixel, no map", \
+       data every ::1 using (strcol(1) eq "lod-gouraud" ? $4 : 1/0):p with linespoints pt 6 dt 3 title "LOD, per-vertex, no map", \
+       data every ::1 using (strcol(1) eq "high-gouraud" ? $4 : 1/0):p with points pt 9 ps 2.5 lc rgb "#d02020" title "high-poly, per-vertex", \
+       data every ::1 using (strcol(1) eq "lod-map" && $3 == 256 ? $4 : 1/0):p:(sprintf("%d", $2)) with labels offset 0,-0.9 font ",8" notitle, \
+       data every ::1 using (strcol(1) eq "high-phong-reference" ? $4 : 1/0):(1e-4):("high-poly\nper-pixel\n(reference)") with labels tc rgb "#d02020" font ",8" notitle, \
        front every ::1 using 4:p with steps lw 2 lc rgb "black" title "Pareto front"
 }
 unset multiplot
 set terminal pngcairo size 1000,640 font ",11"
 set key outside right top font ",11"
 
-set output "render_psnr.png"
-set title "Render (bunny): frame CPU time vs PSNR against the per-pixel-lit high-poly (higher is better)"
+set output base."_psnr.png"
+set title "Render (".what."): PSNR against the per-pixel-lit high-poly"
 unset logscale y
 set ylabel "PSNR (dB, RGB, 4 views)"
-plot for [s in "256 512 1024 2048"] "render.csv" every ::1 using (strcol(1) eq "lod-map" && $3 == s ? $4 : 1/0):6 with linespoints pt 7 title "LOD + ".s."^2 map", \
-     "render.csv" every ::1 using (strcol(1) eq "lod-phong" ? $4 : 1/0):6 with linespoints pt 4 dt 3 title "LOD, per-pixel, no map", \
-     "render.csv" every ::1 using (strcol(1) eq "lod-gouraud" ? $4 : 1/0):6 with linespoints pt 6 dt 3 title "LOD, per-vertex, no map", \
-     "render.csv" every ::1 using (strcol(1) eq "high-gouraud" ? $4 : 1/0):6 with points pt 9 ps 2.5 lc rgb "#d02020" title "69k high-poly, per-vertex", \
-     "render.csv" every ::1 using (strcol(1) eq "lod-map" ? $4 : 1/0):8 with points pt 1 lc rgb "gray" title "LOD + map, interior pixels only"
+plot for [s in "256 512 1024 2048"] data every ::1 using (strcol(1) eq "lod-map" && $3 == s ? $4 : 1/0):6 with linespoints pt 7 title "LOD + ".s."^2 map", \
+     data every ::1 using (strcol(1) eq "lod-phong" ? $4 : 1/0):6 with linespoints pt 4 dt 3 title "LOD, per-pixel, no map", \
+     data every ::1 using (strcol(1) eq "lod-gouraud" ? $4 : 1/0):6 with linespoints pt 6 dt 3 title "LOD, per-vertex, no map", \
+     data every ::1 using (strcol(1) eq "high-gouraud" ? $4 : 1/0):6 with points pt 9 ps 2.5 lc rgb "#d02020" title "high-poly, per-vertex", \
+     data every ::1 using (strcol(1) eq "lod-map" ? $4 : 1/0):8 with points pt 1 lc rgb "gray" title "LOD + map, interior pixels only"
+set logscale y
+}
 
 # --- scale
 set output "scale.png"

@@ -5,7 +5,9 @@
 //     included; and wall ms), PSNR (RGB, over the four images) and DSSIM = 1 - mean SSIM (luminance, 8x8
 //     windows at a stride of 4, the constants of Wang et al. 2004), the same two over the pixels that are
 //     foreground in both images (shading error without the silhouette), bake seconds.
-// Usage: suite_render [--quick] --out DIR [--images DIR] [--high FILE]
+// --model ring: the procedural embossed ring's high-poly (geometry/procedural.h) at 1280 x 448 quads
+// (1.15M triangles) instead, written to render_ring.csv.
+// Usage: suite_render [--quick] --out DIR [--images DIR] [--model bunny|ring] [--high FILE]
 #include <algorithm>
 #include <memory>
 #include <vector>
@@ -14,6 +16,7 @@
 
 #include "bake/baker.h"
 #include "geometry/normals.h"
+#include "geometry/procedural.h"
 #include "geometry/simplify.h"
 #include "geometry/uv_atlas.h"
 #include "gl/context.h"
@@ -119,11 +122,14 @@ int main(int argc, char** argv) try {
                                         : std::vector<int>{500, 1000, 2000, 4800, 10000, 20000};
     const std::vector<int> mapSizes = quick ? std::vector<int>{256, 512, 1024} : std::vector<int>{256, 512, 1024, 2048};
 
-    nm::Mesh high = nm::readMesh(highPath);
+    const std::string model = suite::optionValue(argc, argv, "--model", "bunny");
+    if (model != "bunny" && model != "ring") throw nm::Error("--model: expected bunny or ring, got '" + model + "'");
+    nm::Mesh high = model == "ring" ? nm::procedural::makeEmbossedRingHighPoly(1280, 448) : nm::readMesh(highPath);
     if (!high.hasNormals()) nm::computeSmoothNormals(high);
     auto gl = nm::gl::createOffscreenContext(kSize, kSize, 1);
     gl->makeCurrent();
-    std::fprintf(stderr, "suite_render: %s, %zu triangles, %dx%d, %s\n", highPath.string().c_str(), high.triangleCount(),
+    std::fprintf(stderr, "suite_render: %s, %zu triangles, %dx%d, %s\n",
+                 model == "ring" ? "procedural embossed ring" : highPath.string().c_str(), high.triangleCount(),
                  kSize, kSize, gl->description().c_str());
     nm::render::Renderer renderer(*gl);
     std::vector<nm::render::Camera> cameras;
@@ -136,7 +142,7 @@ int main(int argc, char** argv) try {
         return renderAll(*gl, renderer, cameras, repeat);
     };
     auto save = [&](const Frames& f, const std::string& name) {
-        if (!images.empty()) nm::writeImage(std::filesystem::path(images) / (name + ".png"), f.images[0]);
+        if (!images.empty()) nm::writeImage(std::filesystem::path(images) / (model + "-" + name + ".png"), f.images[0]);
     };
 
     std::string csv = "kind,triangles,map_size,frame_cpu_ms,frame_wall_ms,psnr_db,dssim,psnr_interior_db,dssim_interior,bake_s\n";
@@ -186,7 +192,7 @@ int main(int argc, char** argv) try {
             if (size == 1024) save(f, fmt::format("lod{}-map{}", lod, size));
         }
     }
-    suite::writeCsv(out / "render.csv", csv);
+    suite::writeCsv(out / (model == "ring" ? "render_ring.csv" : "render.csv"), csv);
     return 0;
 } catch (const std::exception& e) {
     std::fprintf(stderr, "suite_render: %s\n", e.what());
