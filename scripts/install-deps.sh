@@ -8,6 +8,7 @@ packages=(
   libosmesa6-dev libgl-dev libglfw3-dev libglm-dev libfmt-dev libopenimageio-dev openimageio-tools libtinygltf-dev
   libembree-dev libmeshoptimizer-dev libeigen3-dev libtbb-dev libgtest-dev libbenchmark-dev
   xvfb xdotool imagemagick
+  gnuplot-nox  # bench/run.sh plots (not needed by CI)
 )
 if [ "${1:-}" = fuzz ]; then
   packages+=(clang libclang-rt-14-dev)
