@@ -73,20 +73,7 @@ void renderFrames(benchmark::State& state, const nm::render::Scene* scene, const
 
 // The default scene with only the named maps, so the material turns on only their features.
 nm::render::Scene ringWith(std::initializer_list<const char*> roles) {
-    const nm::render::Scene& all = *defaultScene();
-    nm::render::Scene s;
-    s.name = all.name;
-    s.mesh = all.mesh;
-    s.defaultYawDeg = all.defaultYawDeg;
-    s.defaultPitchDeg = all.defaultPitchDeg;
-    for (std::string r : roles) {
-        if (r == "normal-map") s.normalMap = all.normalMap;
-        if (r == "tangent-normal-map") s.tangentNormalMap = all.tangentNormalMap;
-        if (r == "detail-map") s.detailMap = all.detailMap;
-        if (r == "occlusion-map") s.occlusionMap = all.occlusionMap;
-        if (r == "bent-normal-map") s.bentNormalMap = all.bentNormalMap;
-    }
-    return s;
+    return nm::render::withOnlyMaps(*defaultScene(), roles);
 }
 
 // Frames of `effect` (features from the material unless given) with effects from `effectsDir`.

@@ -8,6 +8,8 @@
 #include <unordered_map>
 
 #include "core/error.h"
+#include "core/union_find.h"
+#include "geometry/frame_math.h"
 
 namespace nm {
 
@@ -19,28 +21,7 @@ struct CornerKey {
     bool operator<(const CornerKey& o) const { return std::memcmp(this, &o, sizeof(CornerKey)) < 0; }
 };
 
-struct UnionFind {
-    std::vector<std::uint32_t> parent;
-    explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-    std::uint32_t find(std::uint32_t x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
-        return x;
-    }
-    // The smaller root wins, so the grouping does not depend on the order of joins.
-    void join(std::uint32_t a, std::uint32_t b) {
-        a = find(a), b = find(b);
-        if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
-};
-
 glm::dvec3 project(const glm::dvec3& v, const glm::dvec3& n) { return v - n * glm::dot(n, v); }
-
-glm::dvec3 fallbackTangent(const glm::dvec3& n) {
-    const glm::dvec3 a = std::abs(n.x) <= std::abs(n.y) && std::abs(n.x) <= std::abs(n.z) ? glm::dvec3(1, 0, 0)
-                         : std::abs(n.y) <= std::abs(n.z)                                 ? glm::dvec3(0, 1, 0)
-                                                                                          : glm::dvec3(0, 0, 1);
-    return glm::normalize(project(a, n));
-}
 
 }  // namespace
 

@@ -1,42 +1,25 @@
 #include "geometry/normals.h"
 
 #include <cmath>
-#include <cstring>
 #include <unordered_map>
 #include <vector>
 
+#include "core/bit_key.h"
 
 namespace nm {
-
-namespace {
-
-struct PositionKey {
-    std::uint32_t bits[3];
-    bool operator==(const PositionKey&) const = default;
-};
-
-struct PositionKeyHash {
-    std::size_t operator()(const PositionKey& k) const {
-        std::uint64_t h = 1469598103934665603ull;
-        for (std::uint32_t b : k.bits) h = (h ^ b) * 1099511628211ull;
-        return static_cast<std::size_t>(h ^ (h >> 29));
-    }
-};
-
-}  // namespace
 
 void computeSmoothNormals(Mesh& mesh) {
     mesh.normals.clear();
     validate(mesh, "computeSmoothNormals");
     const std::size_t n = mesh.vertexCount();
 
-    std::unordered_map<PositionKey, std::uint32_t, PositionKeyHash> groups;
+    std::unordered_map<BitKey<3>, std::uint32_t, BitKeyHash> groups;
     groups.reserve(n);
     std::vector<std::uint32_t> groupOf(n);
     for (std::size_t v = 0; v < n; ++v) {
         const glm::vec3 p = mesh.positions[v] + glm::vec3(0.0f);  // -0 and +0 are one position
-        PositionKey key;
-        std::memcpy(key.bits, &p, sizeof key.bits);
+        BitKey<3> key;
+        key.set(0, &p.x, 3);
         groupOf[v] = groups.try_emplace(key, static_cast<std::uint32_t>(groups.size())).first->second;
     }
 

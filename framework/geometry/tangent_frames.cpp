@@ -7,7 +7,9 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/bit_key.h"
 #include "core/error.h"
+#include "geometry/frame_math.h"
 
 namespace nm {
 
@@ -22,18 +24,7 @@ constexpr int kNoSide = -1;   // degenerate triangle: no handedness of its own
 constexpr double kFlatGeometry = 1e-10;
 constexpr double kFlatUv = 1e-10;
 
-struct VertexKey {
-    std::uint32_t bits[8];  // position, normal, uv
-    bool operator==(const VertexKey&) const = default;
-};
-
-struct VertexKeyHash {
-    std::size_t operator()(const VertexKey& k) const {
-        std::uint64_t h = 1469598103934665603ull;
-        for (std::uint32_t b : k.bits) h = (h ^ b) * 1099511628211ull;
-        return static_cast<std::size_t>(h ^ (h >> 29));
-    }
-};
+using VertexKey = BitKey<8>;  // position, normal, uv
 
 struct Accumulator {
     glm::dvec3 tangent{0.0};
@@ -45,16 +36,6 @@ glm::dvec3 unitNormal(const glm::vec3& n) {
     const glm::dvec3 d(n);
     const double length = glm::length(d);
     return length > 0.0 && std::isfinite(length) ? d / length : glm::dvec3(0, 0, 1);
-}
-
-// The coordinate axis least aligned with n (first one on ties), orthogonalised against it.
-glm::dvec3 fallbackTangent(const glm::dvec3& n) {
-    const glm::dvec3 a = glm::abs(n);
-    glm::dvec3 axis(0.0);
-    if (a.x <= a.y && a.x <= a.z) axis.x = 1.0;
-    else if (a.y <= a.z) axis.y = 1.0;
-    else axis.z = 1.0;
-    return glm::normalize(axis - n * glm::dot(n, axis));
 }
 
 // v / |v|, scaled by its largest component first: the angle-weighted sums of a sliver's corner can be
@@ -93,7 +74,7 @@ void computeTangentFrames(Mesh& mesh) {
     const std::size_t vertexCount = mesh.vertexCount();
 
     // Vertices with identical position, normal and uv accumulate one frame.
-    std::unordered_map<VertexKey, std::uint32_t, VertexKeyHash> groups;
+    std::unordered_map<VertexKey, std::uint32_t, BitKeyHash> groups;
     groups.reserve(vertexCount);
     std::vector<std::uint32_t> groupOf(vertexCount);
     for (std::size_t v = 0; v < vertexCount; ++v) {
@@ -101,9 +82,9 @@ void computeTangentFrames(Mesh& mesh) {
         const glm::vec3 p = mesh.positions[v] + glm::vec3(0.0f);  // -0 and +0 alike
         const glm::vec3 n = mesh.normals[v] + glm::vec3(0.0f);
         const glm::vec2 uv = mesh.uvs[v] + glm::vec2(0.0f);
-        std::memcpy(key.bits, &p, 12);
-        std::memcpy(key.bits + 3, &n, 12);
-        std::memcpy(key.bits + 6, &uv, 8);
+        key.set(0, &p.x, 3);
+        key.set(3, &n.x, 3);
+        key.set(6, &uv.x, 2);
         groupOf[v] = groups.try_emplace(key, static_cast<std::uint32_t>(groups.size())).first->second;
     }
 

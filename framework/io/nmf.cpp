@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "core/atomic_file.h"
+#include "core/bit_key.h"
 #include "core/error.h"
 
 namespace nm {
@@ -90,18 +91,7 @@ std::vector<char> readWholeFile(const std::filesystem::path& path) {
     return bytes;
 }
 
-struct CornerKey {
-    std::uint32_t bits[kFloatsPerCorner];
-    bool operator==(const CornerKey&) const = default;
-};
-
-struct CornerKeyHash {
-    std::size_t operator()(const CornerKey& k) const {
-        std::uint64_t h = 1469598103934665603ull;
-        for (std::uint32_t b : k.bits) h = (h ^ b) * 1099511628211ull;
-        return static_cast<std::size_t>(h ^ (h >> 29));
-    }
-};
+using CornerKey = BitKey<kFloatsPerCorner>;  // position, normal, uv
 
 }  // namespace
 
@@ -117,7 +107,7 @@ Mesh readNmf(const std::filesystem::path& path) {
                                  tris.size, room));
 
     Mesh mesh;
-    std::unordered_map<CornerKey, std::uint32_t, CornerKeyHash> welded;
+    std::unordered_map<CornerKey, std::uint32_t, BitKeyHash> welded;
     welded.reserve(static_cast<std::size_t>(count) * 3);
     mesh.indices.reserve(static_cast<std::size_t>(count) * 3);
     const char* base = r.data(tris.dataOffset + 4);
@@ -129,9 +119,9 @@ Mesh readNmf(const std::filesystem::path& path) {
             const float* n = f + 9 + 3 * c;
             const float* uv = f + 18 + 2 * c;
             CornerKey key;
-            std::memcpy(key.bits, p, 12);
-            std::memcpy(key.bits + 3, n, 12);
-            std::memcpy(key.bits + 6, uv, 8);
+            key.set(0, p, 3);
+            key.set(3, n, 3);
+            key.set(6, uv, 2);
             auto [it, inserted] = welded.try_emplace(key, static_cast<std::uint32_t>(mesh.positions.size()));
             if (inserted) {
                 mesh.positions.emplace_back(p[0], p[1], p[2]);

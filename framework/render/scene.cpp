@@ -7,6 +7,23 @@
 
 namespace nm::render {
 
+Scene withOnlyMaps(const Scene& scene, std::initializer_list<const char*> roles) {
+    Scene s;
+    s.name = scene.name;
+    s.mesh = scene.mesh;
+    s.defaultYawDeg = scene.defaultYawDeg;
+    s.defaultPitchDeg = scene.defaultPitchDeg;
+    for (std::string r : roles) {
+        if (r == "normal-map") s.normalMap = scene.normalMap;
+        if (r == "tangent-normal-map") s.tangentNormalMap = scene.tangentNormalMap;
+        if (r == "detail-map") s.detailMap = scene.detailMap;
+        if (r == "occlusion-map") s.occlusionMap = scene.occlusionMap;
+        if (r == "bent-normal-map") s.bentNormalMap = scene.bentNormalMap;
+        if (r == "environment") s.environment = scene.environment;
+    }
+    return s;
+}
+
 void bindMaterial(Renderer& renderer, const Scene& scene) {
     if (scene.normalMap) renderer.setTexture("normal-map", *scene.normalMap);
     if (scene.tangentNormalMap) renderer.setTexture("tangent-normal-map", *scene.tangentNormalMap);

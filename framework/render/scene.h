@@ -2,6 +2,7 @@
 // What one render shows: a mesh, the images its material uses, and a default effect.
 // The material is simply which maps are present; each map feeds the texture role named beside it,
 // and effects turn features on from those roles (Renderer::setEffectForMaterial).
+#include <initializer_list>
 #include <optional>
 #include <string>
 
@@ -30,6 +31,10 @@ struct Scene {
         return normalMap ? "object-space" : tangentNormalMap ? "tangent-space" : "gouraud";
     }
 };
+
+// A copy of `scene` keeping only the maps whose roles are named (e.g. "tangent-normal-map"), so a
+// material turns on only those features; the environment is dropped too unless "environment" is named.
+Scene withOnlyMaps(const Scene& scene, std::initializer_list<const char*> roles);
 
 // Uploads every map the scene has under its role, and its environment's SH irradiance.
 void bindMaterial(Renderer& renderer, const Scene& scene);

@@ -51,20 +51,7 @@ std::string errorOf(const std::function<void()>& fn) {
 
 // The ring with only the maps named (so the material turns on only their features).
 nm::render::Scene ringWith(std::initializer_list<const char*> roles) {
-    const nm::render::Scene& all = ring();
-    nm::render::Scene s;
-    s.name = all.name;
-    s.mesh = all.mesh;
-    s.defaultYawDeg = all.defaultYawDeg;
-    s.defaultPitchDeg = all.defaultPitchDeg;
-    for (std::string r : roles) {
-        if (r == "normal-map") s.normalMap = all.normalMap;
-        if (r == "tangent-normal-map") s.tangentNormalMap = all.tangentNormalMap;
-        if (r == "detail-map") s.detailMap = all.detailMap;
-        if (r == "occlusion-map") s.occlusionMap = all.occlusionMap;
-        if (r == "bent-normal-map") s.bentNormalMap = all.bentNormalMap;
-    }
-    return s;
+    return nm::render::withOnlyMaps(ring(), roles);
 }
 
 nm::render::Camera ringCamera(const nm::render::Scene& s) {
