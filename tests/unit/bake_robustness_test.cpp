@@ -10,6 +10,7 @@
 #include "bake/uv_raster.h"
 #include "bake_meshes.h"
 #include "core/error.h"
+#include "io/image.h"
 #include "io/nmf.h"
 #include "support/test_data.h"
 
@@ -237,6 +238,8 @@ TEST(BakeCli, BadInputsFailCleanlyWithoutOutput) {
         {(dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " -o " + out.string() + " --space sideways",
          "--space"},
         {(dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " -o " + out.string() + " --bogus", "--bogus"},
+        {(dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " -o " + out.string() + " --tangents lengyel",
+         "expected nmkit or mikktspace"},
         {(dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " -o " + (dir / "out.tga").string() +
              " --16bit --space object",
          "16-bit"},
@@ -269,6 +272,22 @@ TEST(BakeCli, WritesEveryMapKind) {
     ASSERT_EQ(runNmkit(args, dir / "log.txt"), 0) << readText(dir / "log.txt");
     EXPECT_NE(readText(dir / "log.txt").find("\"misses\": 0"), std::string::npos) << readText(dir / "log.txt");
     for (const char* f : {"n.png", "ao.png", "bent.png", "disp.exr"}) EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+}
+
+// On a flat plane both frame conventions are the same frame, so both modes bake the same bytes.
+TEST(BakeCli, MikkTSpaceFramesOnAPlaneMatchNmkitFrames) {
+    const auto dir = nm::test::scratchDir();
+    nm::writeNmf(dir / "low.nmf", nm::test::flatPlane(0, 0, 1, 1));
+    nm::writeNmf(dir / "high.nmf", bumpyHigh());
+    const std::string common = (dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " --size 32 -o ";
+    ASSERT_EQ(runNmkit(common + (dir / "a.png").string(), dir / "log.txt"), 0) << readText(dir / "log.txt");
+    ASSERT_EQ(runNmkit(common + (dir / "b.png").string() + " --tangents mikktspace", dir / "log.txt"), 0)
+        << readText(dir / "log.txt");
+    const nm::Image a = nm::readImage(dir / "a.png"), b = nm::readImage(dir / "b.png");
+    EXPECT_EQ(a.pixels, b.pixels);
+    float spread = 0.0f;  // the bumps must show, or the comparison proves nothing
+    for (int x = 0; x < 32; ++x) spread = std::max(spread, std::abs(a.at(x, 16)[0] - a.at(0, 16)[0]));
+    EXPECT_GT(spread, 0.05f);
 }
 
 // Far from the origin and at a tiny scale: every texel finds its surface, nothing is NaN, and the

@@ -16,6 +16,7 @@
 #include "io/image.h"
 #include "io/mesh_io.h"
 #include "core/path_util.h"
+#include "geometry/mikktspace_tangents.h"
 #include "geometry/normals.h"
 #include "geometry/tangent_frames.h"
 
@@ -53,6 +54,7 @@ int run(int argc, char** argv) {
     bool json = false, sixteen = false, frontOnly = false;
     double targetError = 0.0;
     std::string space = "tangent", tie = "normal";
+    bool mikktspace = false;
     nm::bake::Settings s;
     s.width = s.height = 0;
 
@@ -67,6 +69,13 @@ int run(int argc, char** argv) {
         .option("--width", "W", "map width", [&](const std::string& v) { width = nm::parseInt("--width", v, 1, 32768); })
         .option("--height", "H", "map height", [&](const std::string& v) { height = nm::parseInt("--height", v, 1, 32768); })
         .option("--space", "object|tangent", "normal space (default tangent)", [&](const std::string& v) { space = v; })
+        .option("--tangents", "nmkit|mikktspace",
+                "frames for a low-poly mesh without any: nmkit (as `nmkit convert` writes; default) or mikktspace",
+                [&](const std::string& v) {
+                    if (v != "nmkit" && v != "mikktspace")
+                        throw nm::Error("--tangents: expected nmkit or mikktspace, got '" + v + "'");
+                    mikktspace = v == "mikktspace";
+                })
         .option("--samples", "N", "samples per texel (5, 10, 17, ... = centre + stratified grid)",
                 [&](const std::string& v) { s.samples = nm::parseInt("--samples", v, 1, 1024); })
         .option("--target-error", "DEG", "choose the fewest samples/texel whose calibrated mean normal error is under DEG",
@@ -129,7 +138,10 @@ int run(int argc, char** argv) {
     // would write, so renderer and baker agree by construction.
     if (s.space == nm::bake::Space::Tangent && !low.hasTangentFrames()) {
         if (!low.hasNormals()) nm::computeSmoothNormals(low);
-        nm::computeTangentFrames(low);
+        if (mikktspace)
+            nm::computeMikkTSpaceTangents(low);
+        else
+            nm::computeTangentFrames(low);
     }
     nm::Mesh cage;
     if (!cagePath.empty()) {
