@@ -19,9 +19,10 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_
 cmake --build build-asan --parallel "$(nproc)"
 args=(--test-dir build-asan --output-on-failure --parallel "$(nproc)")
 [ -n "${NMKIT_SANITIZE_FILTER:-}" ] && args+=(-R "$NMKIT_SANITIZE_FILTER")
-# The window tests load Mesa's GLX driver through libGL, which unloads it before LeakSanitizer runs:
+# The window tests (and the demos, which open windows) load Mesa's GLX driver through libGL, which
+# unloads it before LeakSanitizer runs:
 # its leaks then come from "<unknown module>" and cannot be told apart from ours, so those tests run
 # with ASan and UBSan but without leak checking. Everything else runs with leak checking.
-window='^RenderWindow\.'
+window='^(RenderWindow|ViewerWindow)\.|^demo-'
 ctest "${args[@]}" -E "$window"
 ASAN_OPTIONS="$ASAN_OPTIONS:detect_leaks=0" ctest "${args[@]}" -R "$window"
