@@ -20,6 +20,7 @@
 #include "render/sh_irradiance.h"
 #include "render/subsurface.h"
 #include "support/image_compare.h"
+#include "support/run_tool.h"
 #include "support/test_data.h"
 
 namespace {
@@ -512,23 +513,8 @@ TEST(RenderGolden, DefaultScenePlainNormalEnvironment) {
 
 // --- nmkit render with the new effects ------------------------------------------------------------
 
-namespace {
-
-struct CliResult {
-    int status;
-    std::string stderrText;
-};
-
-CliResult runNmkit(const std::string& args, const std::filesystem::path& dir) {
-    const auto errFile = dir / "stderr.txt";
-    const std::string command = fmt::format("'{}/nmkit' {} > /dev/null 2> '{}'", NMKIT_BIN_DIR, args, errFile.string());
-    const int raw = std::system(command.c_str());
-    std::ifstream in(errFile);
-    std::string text((std::istreambuf_iterator<char>(in)), {});
-    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, text};
-}
-
-}  // namespace
+using nm::test::CliResult;
+using nm::test::runNmkit;
 
 TEST(RenderCliEffects, MissingMapsNameTheOptionTheEffectNeeds) {
     NMKIT_REQUIRE_SHARED("ati/CarLow.nmf");

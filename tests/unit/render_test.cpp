@@ -16,6 +16,7 @@
 #include "render/renderer.h"
 #include "render/scene.h"
 #include "support/image_compare.h"
+#include "support/run_tool.h"
 #include "support/test_data.h"
 
 namespace {
@@ -393,24 +394,8 @@ TEST(Procedural, NormalMapEncodesTheAnalyticSurface) {
 }
 
 // The CLI: bad inputs give a clear error, exit status 1 and no output file.
-namespace {
-
-struct CliResult {
-    int status;
-    std::string stderrText;
-};
-
-CliResult runNmkit(const std::string& args, const std::filesystem::path& dir) {
-    const auto errFile = dir / "stderr.txt";
-    const std::string command =
-        fmt::format("'{}/nmkit' {} > /dev/null 2> '{}'", NMKIT_BIN_DIR, args, errFile.string());
-    const int raw = std::system(command.c_str());
-    std::ifstream in(errFile);
-    std::string text((std::istreambuf_iterator<char>(in)), {});
-    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, text};
-}
-
-}  // namespace
+using nm::test::CliResult;
+using nm::test::runNmkit;
 
 TEST(RenderCli, BadInputsFailCleanlyWithoutOutput) {
     auto dir = nm::test::scratchDir();
