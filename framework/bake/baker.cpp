@@ -157,12 +157,33 @@ public:
     }
 
     void bakeTile(int tx0, int ty0, int tx1, int ty1, Stats& stats) {
-        enableFlushToZero();
-        const std::size_t s = pattern_.size();
         texels_.clear();
+        slots_.clear();
         for (int y = ty0; y < ty1; ++y)
             for (int x = tx0; x < tx1; ++x)
-                if (raster_.at(x, y).triangle >= 0) texels_.emplace_back(x, y);
+                if (raster_.at(x, y).triangle >= 0) {
+                    texels_.emplace_back(x, y);
+                    slots_.emplace_back(x, y);
+                }
+        bakeListed(stats);
+    }
+
+    // Texels first..last of `list`, written to pixels (first + k, 0) of the output.
+    void bakeList(const std::vector<glm::ivec2>& list, std::size_t first, std::size_t last, Stats& stats) {
+        texels_.clear();
+        slots_.clear();
+        for (std::size_t k = first; k < last; ++k)
+            if (raster_.at(list[k].x, list[k].y).triangle >= 0) {
+                texels_.emplace_back(list[k].x, list[k].y);
+                slots_.emplace_back(static_cast<int>(k), 0);
+            }
+        bakeListed(stats);
+    }
+
+private:
+    void bakeListed(Stats& stats) {
+        enableFlushToZero();
+        const std::size_t s = pattern_.size();
         if (texels_.empty()) return;
 
         samples_.assign(texels_.size() * s, SurfaceSample{});
@@ -192,7 +213,6 @@ public:
         for (std::size_t i = 0; i < texels_.size(); ++i) finishTexel(i, stats);
     }
 
-private:
     SurfaceSample surfaceSample(std::uint32_t tri, const glm::vec3& b) const {
         SurfaceSample out;
         const std::uint32_t* idx = &low_.indices[3 * tri];
@@ -458,7 +478,7 @@ private:
 
     void finishTexel(std::size_t i, Stats& stats) {
         const std::size_t s = pattern_.size();
-        const auto [x, y] = texels_[i];
+        const auto [x, y] = slots_[i];  // where it goes; texels_[i] is where it is
         glm::vec3 sum(0.0f), firstValid(0.0f);
         double displacement = 0.0;
         int valid = 0;
@@ -530,7 +550,7 @@ private:
     std::vector<glm::vec2> pattern_;
     std::vector<glm::vec2> occlusionPoints_, bentPoints_;
     // Per-tile scratch.
-    std::vector<std::pair<int, int>> texels_;
+    std::vector<std::pair<int, int>> texels_, slots_;
     std::vector<SurfaceSample> samples_;
     std::vector<Hit> hits_;
     std::vector<RayQuery> queries_;
@@ -572,47 +592,79 @@ void checkSettings(const Mesh& low, const Settings& s) {
 
 }  // namespace
 
-Maps bake(const Mesh& lowIn, const Mesh& highIn, const Settings& settings, Stats* statsOut) {
+struct PreparedHigh::Impl {
+    Mesh withNormals;  // used only when the input has no normals
+    const Mesh* mesh = nullptr;
+    std::unique_ptr<RayScene> scene;
+    std::vector<HighTriangle> triangles;
+};
+
+PreparedHigh::PreparedHigh(const Mesh& high) : impl_(std::make_unique<Impl>()) {
+    impl_->mesh = &high;
+    if (!high.hasNormals()) {
+        impl_->withNormals = high;
+        computeSmoothNormals(impl_->withNormals);
+        impl_->mesh = &impl_->withNormals;
+    }
+    tbb::task_group group;
+    group.run([&] { impl_->scene = std::make_unique<RayScene>(*impl_->mesh); });
+    impl_->triangles = highTriangles(*impl_->mesh);
+    group.wait();
+}
+
+PreparedHigh::~PreparedHigh() = default;
+
+const Mesh& PreparedHigh::mesh() const { return *impl_->mesh; }
+
+namespace {
+
+Maps emptyMaps(const Settings& settings, int width, int height) {
+    Maps maps;
+    maps.width = width;
+    maps.height = height;
+    maps.normals = Image(width, height, 3, 0.0f);
+    if (settings.occlusionRays > 0) maps.occlusion = Image(width, height, 1, 1.0f);
+    if (settings.bentRays > 0) maps.bentNormals = Image(width, height, 3, 0.0f);
+    if (settings.displacement) maps.displacement = Image(width, height, 1, 0.0f);
+    maps.coverage.assign(static_cast<std::size_t>(width) * height, 0);
+    return maps;
+}
+
+const Mesh& withNormals(const Mesh& mesh, Mesh& copy) {
+    if (mesh.hasNormals()) return mesh;
+    copy = mesh;
+    computeSmoothNormals(copy);
+    return copy;
+}
+
+}  // namespace
+
+namespace {
+
+// A bake from a prepared high-poly side, or from `highIn` prepared while the uvs rasterise.
+Maps bakeWith(const Mesh& lowIn, const PreparedHigh* preparedIn, const Mesh* highIn, const Settings& settings, Stats* statsOut) {
     const auto start = std::chrono::steady_clock::now();
     checkSettings(lowIn, settings);
-    Mesh lowCopy, highCopy;
-    const Mesh* low = &lowIn;
-    const Mesh* high = &highIn;
-    if (!lowIn.hasNormals()) {
-        lowCopy = lowIn;
-        computeSmoothNormals(lowCopy);
-        low = &lowCopy;
-    }
-    if (!highIn.hasNormals()) {
-        highCopy = highIn;
-        computeSmoothNormals(highCopy);
-        high = &highCopy;
-    }
+    Mesh lowCopy;
+    const Mesh* low = &withNormals(lowIn, lowCopy);
 
     const int threads = settings.threads > 0 ? settings.threads : tbb::info::default_concurrency();
     tbb::task_arena arena(threads);
 
-    Maps maps;
-    maps.width = settings.width;
-    maps.height = settings.height;
-    maps.normals = Image(settings.width, settings.height, 3, 0.0f);
-    if (settings.occlusionRays > 0) maps.occlusion = Image(settings.width, settings.height, 1, 1.0f);
-    if (settings.bentRays > 0) maps.bentNormals = Image(settings.width, settings.height, 3, 0.0f);
-    if (settings.displacement) maps.displacement = Image(settings.width, settings.height, 1, 0.0f);
-    maps.coverage.assign(static_cast<std::size_t>(settings.width) * settings.height, 0);
+    Maps maps = emptyMaps(settings, settings.width, settings.height);
 
     // The BVH builds on one thread (deterministic layout) while the other cores rasterise the uvs.
-    std::unique_ptr<RayScene> scenePtr;
+    std::unique_ptr<PreparedHigh> owned;
     UvRaster raster;
-    std::vector<HighTriangle> triangles;
     arena.execute([&] {
         tbb::task_group group;
-        group.run([&] { scenePtr = std::make_unique<RayScene>(*high); });
+        if (!preparedIn) group.run([&] { owned = std::make_unique<PreparedHigh>(*highIn); });
         raster = rasterizeUvs(*low, settings.width, settings.height, settings.conservative);
-        triangles = highTriangles(*high);
         group.wait();
     });
-    const RayScene& scene = *scenePtr;
+    const PreparedHigh& prepared = preparedIn ? *preparedIn : *owned;
+    const RayScene& scene = *prepared.impl().scene;
+    const std::vector<HighTriangle>& triangles = prepared.impl().triangles;
 
     const int tilesX = (settings.width + kTile - 1) / kTile, tilesY = (settings.height + kTile - 1) / kTile;
     const int tileCount = tilesX * tilesY;
@@ -641,6 +693,49 @@ Maps bake(const Mesh& lowIn, const Mesh& highIn, const Settings& settings, Stats
 
     total.texels = static_cast<std::uint64_t>(settings.width) * settings.height;
     total.degenerateUvTriangles = raster.degenerateTriangles;
+    total.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (statsOut) *statsOut = total;
+    return maps;
+}
+
+}  // namespace
+
+Maps bake(const Mesh& low, const Mesh& high, const Settings& settings, Stats* stats) {
+    return bakeWith(low, nullptr, &high, settings, stats);
+}
+
+Maps bake(const Mesh& low, const PreparedHigh& high, const Settings& settings, Stats* stats) {
+    return bakeWith(low, &high, nullptr, settings, stats);
+}
+
+Maps bakeTexels(const Mesh& lowIn, const PreparedHigh& high, const Settings& settings, const UvRaster& raster,
+                const std::vector<glm::ivec2>& texels, Stats* statsOut) {
+    const auto start = std::chrono::steady_clock::now();
+    checkSettings(lowIn, settings);
+    if (raster.width != settings.width || raster.height != settings.height)
+        throw Error("bakeTexels: the uv raster is not of the map size");
+    for (const glm::ivec2& t : texels)
+        if (t.x < 0 || t.y < 0 || t.x >= settings.width || t.y >= settings.height)
+            throw Error(fmt::format("bakeTexels: texel ({}, {}) is outside the map", t.x, t.y));
+    Mesh lowCopy;
+    const Mesh& low = withNormals(lowIn, lowCopy);
+    Maps maps = emptyMaps(settings, static_cast<int>(texels.size()), texels.empty() ? 0 : 1);
+    const int threads = settings.threads > 0 ? settings.threads : tbb::info::default_concurrency();
+    tbb::task_arena arena(threads);
+    Stats total;
+    std::mutex statsMutex;
+    const std::size_t chunk = 256;
+    arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, texels.size(), chunk), [&](const tbb::blocked_range<std::size_t>& r) {
+            TileBaker baker(low, *high.impl().scene, high.impl().triangles, settings, raster, maps);
+            Stats local;
+            for (std::size_t first = r.begin(); first < r.end(); first += chunk)
+                baker.bakeList(texels, first, std::min(r.end(), first + chunk), local);
+            std::lock_guard<std::mutex> lock(statsMutex);
+            addStats(total, local);
+        });
+    });
+    total.texels = texels.size();
     total.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (statsOut) *statsOut = total;
     return maps;

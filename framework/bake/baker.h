@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -91,6 +92,34 @@ struct Maps {
 // mesh has no tangent frames, or when a setting is out of range. Meshes without normals get smooth
 // area-weighted vertex normals (nm::computeSmoothNormals).
 Maps bake(const Mesh& low, const Mesh& high, const Settings& settings, Stats* stats = nullptr);
+
+struct UvRaster;
+
+// The high-poly side of a bake (its BVH and per-triangle table), built once for many bakes of the same
+// high-poly mesh (the --target-error calibration). Meshes without normals get smooth ones on a copy.
+class PreparedHigh {
+public:
+    explicit PreparedHigh(const Mesh& high);
+    ~PreparedHigh();
+    PreparedHigh(const PreparedHigh&) = delete;
+    PreparedHigh& operator=(const PreparedHigh&) = delete;
+    const Mesh& mesh() const;  // with normals
+    struct Impl;
+    const Impl& impl() const { return *impl_; }
+
+private:
+    std::unique_ptr<Impl> impl_;
+};
+
+// bake() with a high-poly side prepared before (no BVH build).
+Maps bake(const Mesh& low, const PreparedHigh& high, const Settings& settings, Stats* stats = nullptr);
+
+// Bakes only `texels` of the map `settings` describes (its width x height), with the values a full
+// bake() writes there before dilation (every texel is a pure function of its coordinates). The result
+// is one row: texel k of the list is pixel (k, 0); coverage 0 where the raster has no owner or no
+// sample was usable. `raster` must be rasterizeUvs(low, settings.width, settings.height, settings.conservative).
+Maps bakeTexels(const Mesh& low, const PreparedHigh& high, const Settings& settings, const UvRaster& raster,
+                const std::vector<glm::ivec2>& texels, Stats* stats = nullptr);
 
 // n -> n * 0.5 + 0.5, with `background` where coverage is 0. Alpha (when `alpha` is not empty) is
 // appended as a fourth channel.

@@ -1,89 +1,482 @@
 #include "bake/calibrate.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <map>
+#include <unordered_map>
 
 #include <fmt/format.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
+#include "bake/ray_scene.h"
 #include "bake/sampling.h"
+#include "bake/uv_raster.h"
 #include "core/error.h"
 
 namespace nm::bake {
 namespace {
 
-// The calibration bake: a small map with the full map's per-texel footprint.
-Maps bakeFootprint(const Mesh& low, const Mesh& high, const Settings& base, int side, int samples, double* seconds) {
-    Settings s = base;
-    s.width = s.height = side;
-    s.occlusionRays = s.bentRays = 0;
-    s.displacement = false;
-    s.dilate = 0;
-    s.progress = nullptr;
-    const glm::vec2 scale(static_cast<float>(side) / static_cast<float>(base.width),
-                          static_cast<float>(side) / static_cast<float>(base.height));
-    s.sampleOffsets.clear();
-    for (const glm::vec2& p : texelSamplePattern(samples)) s.sampleOffsets.push_back(p * scale);
-    Stats stats;
-    Maps maps = bake(low, high, s, &stats);
-    if (seconds) *seconds = stats.seconds;
-    return maps;
+constexpr double kDegrees = 57.29577951308232;
+constexpr double kGapDegrees = 90.0;
+
+double seconds(std::chrono::steady_clock::time_point since) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-double angleDegrees(const float* a, const float* b) {
-    const double dot = static_cast<double>(a[0]) * b[0] + static_cast<double>(a[1]) * b[1] + static_cast<double>(a[2]) * b[2];
-    const double la = std::sqrt(double(a[0]) * a[0] + double(a[1]) * a[1] + double(a[2]) * a[2]);
-    const double lb = std::sqrt(double(b[0]) * b[0] + double(b[1]) * b[1] + double(b[2]) * b[2]);
-    if (la == 0.0 || lb == 0.0) return 0.0;
-    return std::acos(std::clamp(dot / (la * lb), -1.0, 1.0)) * 57.29577951308232;
+glm::vec3 normalised(const glm::vec3& v, const glm::vec3& fallback) {
+    const float len2 = glm::dot(v, v);
+    return len2 > 1e-30f && std::isfinite(len2) ? v / std::sqrt(len2) : fallback;
+}
+
+double angleBetween(const glm::vec3& a, const glm::vec3& b) {
+    return std::acos(std::clamp(static_cast<double>(glm::dot(a, b)), -1.0, 1.0)) * kDegrees;
+}
+
+// What the file stores and the renderer reads back: n*0.5+0.5, clamped, rounded to the format's levels.
+glm::vec3 stored(const glm::vec3& v, int levels) {
+    glm::vec3 out;
+    for (int c = 0; c < 3; ++c) {
+        float e = std::clamp(v[c] * 0.5f + 0.5f, 0.0f, 1.0f);
+        if (levels > 0) e = std::round(e * static_cast<float>(levels)) / static_cast<float>(levels);
+        out[c] = e * 2.0f - 1.0f;
+    }
+    return out;
+}
+
+glm::vec3 background(Space space) { return space == Space::Tangent ? glm::vec3(0, 0, 1) : glm::vec3(0.0f); }
+
+int wrap(int i, int n) { return ((i % n) + n) % n; }
+
+// Where a probe point lands in the map: its uv and the bilinear taps the renderer reads (repeat wrap).
+struct Taps {
+    glm::ivec2 texel[4];
+    float weight[4];
+};
+
+Taps tapsAt(const Mesh& low, std::int32_t triangle, const glm::vec3& b, int width, int height) {
+    const std::uint32_t* i = &low.indices[3 * static_cast<std::size_t>(triangle)];
+    const glm::vec2 uv = b.x * low.uvs[i[0]] + b.y * low.uvs[i[1]] + b.z * low.uvs[i[2]];
+    const double x = static_cast<double>(uv.x) * width - 0.5, y = (1.0 - static_cast<double>(uv.y)) * height - 0.5;
+    const double x0 = std::floor(x), y0 = std::floor(y);
+    const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+    Taps t;
+    for (int k = 0; k < 4; ++k) {
+        const int dx = k & 1, dy = k >> 1;
+        t.texel[k] = {wrap(static_cast<int>(x0) + dx, width), wrap(static_cast<int>(y0) + dy, height)};
+        t.weight[k] = (dx ? fx : 1.0f - fx) * (dy ? fy : 1.0f - fy);
+    }
+    return t;
+}
+
+// The renderer's per-pixel frame (tangent-space.frag, PER_PIXEL_TBN) applied to a map normal.
+glm::vec3 shownNormal(const Mesh& low, std::int32_t triangle, const glm::vec3& b, const glm::vec3& mapNormal, Space space) {
+    const glm::vec3 m = normalised(mapNormal, glm::vec3(0.0f));
+    if (space == Space::Object) return m;
+    const std::uint32_t* i = &low.indices[3 * static_cast<std::size_t>(triangle)];
+    const glm::vec3 n = normalised(b.x * low.normals[i[0]] + b.y * low.normals[i[1]] + b.z * low.normals[i[2]], glm::vec3(0, 0, 1));
+    const glm::vec4 t4 = b.x * low.tangents[i[0]] + b.y * low.tangents[i[1]] + b.z * low.tangents[i[2]];
+    const glm::vec3 t = normalised(glm::vec3(t4), glm::vec3(1, 0, 0));
+    const glm::vec3 bitangent = (t4.w < 0.0f ? -1.0f : 1.0f) * glm::cross(n, t);
+    return normalised(m.x * t + m.y * bitangent + m.z * n, glm::vec3(0.0f));
+}
+
+AssetError summarise(std::vector<double>& angles, std::size_t gaps) {
+    AssetError e;
+    e.points = angles.size();
+    if (angles.empty()) return e;
+    double sum = 0.0, sum2 = 0.0;
+    for (double a : angles) {
+        sum += a;
+        sum2 += a * a;
+    }
+    const double n = static_cast<double>(angles.size());
+    e.meanDegrees = sum / n;
+    const double variance = std::max(0.0, sum2 / n - e.meanDegrees * e.meanDegrees);
+    e.upperDegrees = e.meanDegrees + 1.96 * std::sqrt(variance / n);
+    std::sort(angles.begin(), angles.end());
+    e.p95Degrees = angles[std::min(angles.size() - 1, angles.size() * 95 / 100)];
+    e.gapFraction = static_cast<double>(gaps) / n;
+    return e;
+}
+
+// The error of a map given as a texel lookup (true: a value; false: background).
+template <class Fetch>
+AssetError measureWith(const Mesh& low, const ErrorProbe& probe, int width, int height, Space space, int levels,
+                       const Fetch& fetch) {
+    std::vector<double> angles(probe.truth.size());
+    std::size_t gaps = 0;
+    for (std::size_t p = 0; p < probe.truth.size(); ++p) {
+        if (probe.lowTriangle[p] < 0) {
+            angles[p] = kGapDegrees;
+            ++gaps;
+            continue;
+        }
+        const Taps taps = tapsAt(low, probe.lowTriangle[p], probe.lowBarycentrics[p], width, height);
+        glm::vec3 sum(0.0f);
+        for (int k = 0; k < 4; ++k) {
+            glm::vec3 v;
+            if (!fetch(taps.texel[k], v)) v = background(space);
+            sum += taps.weight[k] * stored(v, levels);
+        }
+        const glm::vec3 shown = shownNormal(low, probe.lowTriangle[p], probe.lowBarycentrics[p], sum, space);
+        angles[p] = glm::dot(shown, shown) > 0.5f ? angleBetween(shown, probe.truth[p]) : kGapDegrees;
+    }
+    return summarise(angles, gaps);
+}
+
+std::uint64_t gpuBytes(std::size_t triangles, std::size_t vertices, int size, const Settings& s) {
+    // Position, normal, tangent (with sign) and uv in float: 48 bytes a vertex; 32-bit indices.
+    const std::uint64_t mesh = 48ull * vertices + 12ull * triangles;
+    const std::uint64_t texels = static_cast<std::uint64_t>(size) * static_cast<std::uint64_t>(size);
+    std::uint64_t perTexel = 4;                  // RGBA8 normal map (GPUs pad RGB8)
+    if (s.occlusionRays > 0) perTexel += 1;      // R8 occlusion
+    if (s.bentRays > 0) perTexel += 4;           // RGBA8 bent normals
+    return mesh + perTexel * texels * 4 / 3;     // with the mip chain
+}
+
+std::string megabytes(std::uint64_t bytes) { return fmt::format("{:.2f} MB", static_cast<double>(bytes) / 1e6); }
+
+std::string describe(const Candidate& c) {
+    return fmt::format("{} triangles, {}^2, {} sample{}/texel", c.triangles, c.size, c.samples, c.samples == 1 ? "" : "s");
+}
+
+// One low-poly mesh at one map size: its raster, the probe's taps and the texels they need.
+struct SizedLayout {
+    UvRaster raster;
+    std::vector<glm::ivec2> texels;  // taps and, for taps outside every chart, their 8-neighbours
+    std::unordered_map<std::uint64_t, std::size_t> index;  // texel -> position in `texels`
+    std::uint64_t coveredTexels = 0;
+};
+
+std::uint64_t key(glm::ivec2 t) { return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(t.y)) << 32) | static_cast<std::uint32_t>(t.x); }
+
+SizedLayout layoutFor(const Mesh& low, const ErrorProbe& probe, int size, bool conservative) {
+    SizedLayout layout;
+    layout.raster = rasterizeUvs(low, size, size, conservative);
+    for (const TexelOwner& o : layout.raster.owners) layout.coveredTexels += o.triangle >= 0;
+    auto add = [&](glm::ivec2 t) {
+        if (layout.index.emplace(key(t), layout.texels.size()).second) layout.texels.push_back(t);
+    };
+    for (std::size_t p = 0; p < probe.truth.size(); ++p) {
+        if (probe.lowTriangle[p] < 0) continue;
+        const Taps taps = tapsAt(low, probe.lowTriangle[p], probe.lowBarycentrics[p], size, size);
+        for (const glm::ivec2& t : taps.texel) {
+            add(t);
+            if (layout.raster.at(t.x, t.y).triangle >= 0) continue;
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                    const glm::ivec2 n(t.x + dx, t.y + dy);
+                    if ((dx || dy) && n.x >= 0 && n.y >= 0 && n.x < size && n.y < size) add(n);
+                }
+        }
+    }
+    return layout;
+}
+
+// A sparse bake's value at a texel as the full bake leaves it: baked, or the first dilation ring (the mean
+// of the baked 8-neighbours, renormalised, exactly as dilate() computes it), else background.
+bool sparseFetch(const SizedLayout& layout, const Maps& maps, int dilatePasses, glm::ivec2 t, glm::vec3& out) {
+    const auto it = layout.index.find(key(t));
+    if (it == layout.index.end()) return false;
+    if (maps.coverage[it->second] == 1) {
+        const float* v = maps.normals.at(static_cast<int>(it->second), 0);
+        out = {v[0], v[1], v[2]};
+        return true;
+    }
+    if (dilatePasses < 1) return false;
+    glm::vec3 sum(0.0f), first(0.0f);
+    int count = 0;
+    for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+            if (!dx && !dy) continue;
+            const auto n = layout.index.find(key({t.x + dx, t.y + dy}));
+            if (n == layout.index.end() || maps.coverage[n->second] != 1) continue;
+            const float* v = maps.normals.at(static_cast<int>(n->second), 0);
+            if (count++ == 0) first = {v[0], v[1], v[2]};
+            sum += glm::vec3(v[0], v[1], v[2]);
+        }
+    if (count == 0) return false;
+    const float len = glm::length(sum);
+    out = len > 1e-12f ? sum / len : first;
+    return true;
 }
 
 }  // namespace
 
-Calibration calibrateSamples(const Mesh& low, const Mesh& high, const Settings& settings,
-                             const CalibrationOptions& options) {
-    if (!(options.targetDegrees > 0.0)) throw Error(fmt::format("--target-error: {} degrees is not positive", options.targetDegrees));
-    if (options.candidateSamples.empty()) throw Error("calibration: no candidate sample counts");
-    const int side = std::max(1, std::min({options.calibrationSize, settings.width, settings.height}));
-    const Maps reference = bakeFootprint(low, high, settings, side, options.referenceSamples, nullptr);
+std::vector<glm::vec3> sampleSurface(const Mesh& high, int count, std::uint32_t seed, std::vector<glm::vec3>* normals) {
+    if (!high.hasNormals()) throw Error("sampleSurface: the mesh has no normals");
+    std::vector<double> cdf(high.triangleCount());
+    double total = 0.0;
+    for (std::size_t t = 0; t < cdf.size(); ++t) {
+        const std::uint32_t* i = &high.indices[3 * t];
+        total += 0.5 * glm::length(glm::cross(high.positions[i[1]] - high.positions[i[0]], high.positions[i[2]] - high.positions[i[0]]));
+        cdf[t] = total;
+    }
+    if (!(total > 0.0)) throw Error("sampleSurface: the mesh has no area");
+    std::vector<glm::vec3> points;
+    if (normals) normals->clear();
+    for (int k = 0; k < count; ++k) {
+        const std::uint32_t h = hash32(static_cast<std::uint32_t>(k) * 0x9E3779B1U + hash32(seed));
+        // Stratified over the area: point k lies in the k-th of `count` equal shares.
+        const double pick = (k + unitFloat(h)) / count * total;
+        const std::size_t t = std::min<std::size_t>(cdf.size() - 1, std::lower_bound(cdf.begin(), cdf.end(), pick) - cdf.begin());
+        const float r1 = std::sqrt(unitFloat(hash32(h ^ 0x68bc21ebU))), r2 = unitFloat(hash32(h ^ 0x02e5be93U));
+        const glm::vec3 b(1.0f - r1, r1 * (1.0f - r2), r1 * r2);
+        const std::uint32_t* i = &high.indices[3 * t];
+        points.push_back(b.x * high.positions[i[0]] + b.y * high.positions[i[1]] + b.z * high.positions[i[2]]);
+        if (normals) {
+            const glm::vec3& p0 = high.positions[i[0]];
+            const glm::vec3 face = normalised(glm::cross(high.positions[i[1]] - p0, high.positions[i[2]] - p0), glm::vec3(0, 0, 1));
+            normals->push_back(normalised(b.x * high.normals[i[0]] + b.y * high.normals[i[1]] + b.z * high.normals[i[2]], face));
+        }
+    }
+    return points;
+}
+
+ErrorProbe probeLowPoly(const Mesh& high, const Mesh& low, const AssetErrorOptions& options) {
+    std::vector<glm::vec3> normals;
+    const std::vector<glm::vec3> points = sampleSurface(high, options.points, options.seed, &normals);
+    const Bounds b = high.bounds();
+    const float maxOffset = options.maxOffset > 0.0f ? options.maxOffset : 0.02f * glm::length(b.max - b.min);
+    const RayScene scene(low);
+    ErrorProbe probe;
+    probe.truth = normals;
+    probe.lowTriangle.assign(points.size(), -1);
+    probe.lowBarycentrics.assign(points.size(), glm::vec3(0.0f));
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
+        enableFlushToZero();
+        for (std::size_t p = r.begin(); p != r.end(); ++p) {
+            RayScene::Hit front, back, *best = nullptr;
+            const bool f = scene.intersect(points[p], normals[p], 0.0f, maxOffset, &front);
+            const bool k = scene.intersect(points[p], -normals[p], 0.0f, f ? front.t : maxOffset, &back);
+            best = k ? &back : (f ? &front : nullptr);
+            if (!best) continue;
+            probe.lowTriangle[p] = static_cast<std::int32_t>(best->triangle);
+            probe.lowBarycentrics[p] = best->barycentrics;
+        }
+    });
+    return probe;
+}
+
+AssetError measureAssetError(const Mesh& low, const ErrorProbe& probe, const Maps& maps, Space space, int levels) {
+    return measureWith(low, probe, maps.width, maps.height, space, levels, [&](glm::ivec2 t, glm::vec3& out) {
+        if (!maps.coverage[static_cast<std::size_t>(t.y) * maps.width + t.x]) return false;
+        const float* v = maps.normals.at(t.x, t.y);
+        out = {v[0], v[1], v[2]};
+        return true;
+    });
+}
+
+std::string Calibration::json() const {
+    auto candidate = [](const Candidate& c) {
+        return fmt::format("{{\"triangles\": {}, \"size\": {}, \"samples\": {}, \"mean_degrees\": {:.4f}, "
+                           "\"upper_degrees\": {:.4f}, \"p95_degrees\": {:.4f}, \"gap_fraction\": {:.4f}, "
+                           "\"gpu_bytes\": {}, \"bake_rays\": {}, \"seconds\": {:.4f}}}",
+                           c.triangles, c.size, c.samples, c.error.meanDegrees, c.error.upperDegrees, c.error.p95Degrees,
+                           c.error.gapFraction, c.gpuBytes, c.bakeRays, c.seconds);
+    };
+    std::string out = fmt::format("{{\"reached\": {}, \"chosen\": {}, \"candidates\": [", reached ? "true" : "false", candidate(chosen));
+    for (std::size_t i = 0; i < candidates.size(); ++i) out += (i ? ", " : "") + candidate(candidates[i]);
+    out += fmt::format("], \"rays\": {}, \"rays_reached\": {}, \"ray_candidates\": [", chosenRays, raysReached ? "true" : "false");
+    for (std::size_t i = 0; i < rayCandidates.size(); ++i)
+        out += fmt::format("{}{{\"rays\": {}, \"occlusion_rmse\": {:.5f}, \"bent_mean_degrees\": {:.4f}, \"bake_rays\": {}}}",
+                           i ? ", " : "", rayCandidates[i].rays, rayCandidates[i].occlusionRmse,
+                           rayCandidates[i].bentMeanDegrees, rayCandidates[i].bakeRays);
+    // The decision line, without its newline.
+    const std::size_t lastLine = report.find_last_of('\n', report.size() >= 2 ? report.size() - 2 : 0);
+    std::string why = report.substr(lastLine == std::string::npos ? 0 : lastLine + 1);
+    while (!why.empty() && why.back() == '\n') why.pop_back();
+    std::string escaped;
+    for (char ch : why) {
+        if (ch == '"' || ch == '\\') escaped += '\\';
+        escaped += ch;
+    }
+    return out + fmt::format("], \"why\": \"{}\", \"seconds\": {:.4f}}}", escaped, seconds);
+}
+
+Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, const Settings& settings,
+                      const CalibrationOptions& options) {
+    const auto start = std::chrono::steady_clock::now();
+    if (!(options.targetDegrees > 0.0) || !std::isfinite(options.targetDegrees))
+        throw Error(fmt::format("--target-error: {} degrees is not a positive number", options.targetDegrees));
+    if (options.sizes.empty() || options.samples.empty()) throw Error("calibration: no candidate map sizes or sample counts");
+    const bool wantRays = options.chooseRays && (settings.occlusionRays > 0 || settings.bentRays > 0);
+    if (wantRays && (options.rays.empty() || !(options.targetOcclusionRmse > 0.0)))
+        throw Error("calibration: occlusion rays need candidate counts and a positive --target-occlusion-error");
 
     Calibration result;
-    result.explanation = fmt::format(
-        "calibration: {}x{} texels with the footprint of a {}x{} map, each candidate against a {}-sample reference\n",
-        side, side, settings.width, settings.height, options.referenceSamples);
-    double bestError = INFINITY;
-    for (int samples : options.candidateSamples) {
-        CalibrationPoint point;
-        point.samples = samples;
-        const Maps maps = bakeFootprint(low, high, settings, side, samples, &point.seconds);
-        std::vector<double> errors;
-        for (std::size_t i = 0; i < maps.coverage.size(); ++i) {
-            if (maps.coverage[i] != 1 || reference.coverage[i] != 1) continue;
-            errors.push_back(angleDegrees(&maps.normals.pixels[3 * i], &reference.normals.pixels[3 * i]));
+    // The low-poly meshes: each triangle budget made once (at the first size) for its vertex count.
+    const std::vector<std::size_t> budgets = options.triangles.empty() ? std::vector<std::size_t>{0} : options.triangles;
+    std::map<std::pair<std::size_t, int>, std::shared_ptr<const Mesh>> lows;
+    std::map<const Mesh*, ErrorProbe> probes;
+    std::map<std::pair<const Mesh*, int>, SizedLayout> layouts;
+    auto lowFor = [&](std::size_t budget, int size) {
+        auto& slot = lows[{budget, size}];
+        if (!slot) {
+            slot = makeLow(budget, size);
+            if (!slot || !slot->hasUvs()) throw Error("calibration: the low-poly mesh has no uvs");
         }
-        if (errors.empty()) throw Error("calibration: the low-poly uv layout covers no texel of the calibration map");
-        std::sort(errors.begin(), errors.end());
-        for (double e : errors) point.meanDegrees += e;
-        point.meanDegrees /= static_cast<double>(errors.size());
-        point.p99Degrees = errors[std::min(errors.size() - 1, errors.size() * 99 / 100)];
-        result.points.push_back(point);
-        result.explanation += fmt::format("  {:>3} samples/texel: mean {:.3f} deg, p99 {:.3f} deg ({} texels)\n", samples,
-                                          point.meanDegrees, point.p99Degrees, errors.size());
-        if (point.meanDegrees < bestError) {
-            bestError = point.meanDegrees;
-            result.chosenSamples = samples;
+        return slot;
+    };
+    struct Pending {
+        std::size_t budget;
+        Candidate c;
+    };
+    std::vector<Pending> pending;
+    for (std::size_t budget : budgets) {
+        const auto first = lowFor(budget, options.sizes.front());
+        for (int size : options.sizes)
+            for (int samples : options.samples) {
+                Candidate c;
+                c.budget = budget;
+                c.triangles = first->triangleCount();
+                c.size = size;
+                c.samples = samples;
+                c.gpuBytes = gpuBytes(first->triangleCount(), first->vertexCount(), size, settings);
+                pending.push_back({budget, c});
+            }
+    }
+    // Cheapest first: GPU bytes, then bake rays (more samples cost more rays at the same layout).
+    std::stable_sort(pending.begin(), pending.end(), [](const Pending& a, const Pending& b) {
+        if (a.c.gpuBytes != b.c.gpuBytes) return a.c.gpuBytes < b.c.gpuBytes;
+        if (a.c.triangles != b.c.triangles) return a.c.triangles < b.c.triangles;
+        if (a.c.size != b.c.size) return a.c.size < b.c.size;
+        return a.c.samples < b.c.samples;
+    });
+    result.report = fmt::format(
+        "calibration: {} points on the high-poly surface; error = angle between its normal and the asset's "
+        "(bilinear map, {}), target {:.3g} deg on the 95% upper bound of the mean\n",
+        options.error.points,
+        options.error.quantisationLevels == 255 ? "8-bit" : options.error.quantisationLevels == 65535 ? "16-bit" : "float",
+        options.targetDegrees);
+
+    std::size_t best = 0;
+    std::shared_ptr<const Mesh> bestLow;
+    for (Pending& p : pending) {
+        const auto t0 = std::chrono::steady_clock::now();
+        Candidate& c = p.c;
+        const std::shared_ptr<const Mesh> low = lowFor(p.budget, c.size);
+        auto probe = probes.find(low.get());
+        if (probe == probes.end()) probe = probes.emplace(low.get(), probeLowPoly(high.mesh(), *low, options.error)).first;
+        auto layout = layouts.find({low.get(), c.size});
+        if (layout == layouts.end())
+            layout = layouts.emplace(std::make_pair(low.get(), c.size), layoutFor(*low, probe->second, c.size, settings.conservative)).first;
+        Settings s = settings;
+        s.width = s.height = c.size;
+        s.samples = c.samples;
+        s.sampleOffsets.clear();
+        s.occlusionRays = s.bentRays = 0;
+        s.displacement = false;
+        s.progress = nullptr;
+        const Maps maps = bakeTexels(*low, high, s, layout->second.raster, layout->second.texels);
+        c.error = measureWith(*low, probe->second, c.size, c.size, s.space, options.error.quantisationLevels,
+                              [&](glm::ivec2 t, glm::vec3& out) { return sparseFetch(layout->second, maps, s.dilate, t, out); });
+        c.bakeRays = layout->second.coveredTexels * static_cast<std::uint64_t>(c.samples) * 2;
+        c.seconds = seconds(t0);
+        result.candidates.push_back(c);
+        result.report += fmt::format("  {:<40} mean {:6.3f} deg (upper {:6.3f}, p95 {:6.2f}, gaps {:4.1f}%)  GPU {:>9}  bake {:>6.1f} M rays  {:5.0f} ms\n",
+                                     describe(c), c.error.meanDegrees, c.error.upperDegrees, c.error.p95Degrees,
+                                     100.0 * c.error.gapFraction, megabytes(c.gpuBytes), static_cast<double>(c.bakeRays) / 1e6,
+                                     c.seconds * 1e3);
+        if (result.candidates.size() == 1 || c.error.upperDegrees < result.candidates[best].error.upperDegrees) {
+            best = result.candidates.size() - 1;
+            bestLow = low;
         }
-        if (point.meanDegrees < options.targetDegrees) {
-            result.chosenSamples = samples;
+        if (c.error.upperDegrees < options.targetDegrees) {
             result.reached = true;
+            best = result.candidates.size() - 1;
+            bestLow = low;
             break;
         }
     }
-    result.explanation +=
+    result.chosen = result.candidates[best];
+    result.chosenLow = bestLow;
+    const Candidate& c = result.chosen;
+    std::string decision =
         result.reached
-            ? fmt::format("chose {} samples/texel: the fewest whose estimated mean error is under {:.3g} deg\n",
-                          result.chosenSamples, options.targetDegrees)
-            : fmt::format("no candidate reached {:.3g} deg; chose {} samples/texel, the lowest estimated error ({:.3f} deg)\n",
-                          options.targetDegrees, result.chosenSamples, bestError);
+            ? fmt::format("chose {}: the cheapest of {} candidates (least GPU memory, {}, then fewest bake rays) whose error "
+                          "bound {:.3f} deg is under {:.3g} deg",
+                          describe(c), pending.size(), megabytes(c.gpuBytes), c.error.upperDegrees, options.targetDegrees)
+            : fmt::format("target {:.3g} deg NOT reached by any of the {} candidates; chose the lowest error: {} ({:.3f} deg, "
+                          "bound {:.3f}, {} GPU)",
+                          options.targetDegrees, pending.size(), describe(c), c.error.meanDegrees, c.error.upperDegrees,
+                          megabytes(c.gpuBytes));
+
+    if (wantRays) {
+        // The chosen layout's texels under the first probe points: occlusion and bent normals are per texel,
+        // so these equal the full bake's; each count against a reference of many more rays.
+        const Mesh& low = *result.chosenLow;
+        const SizedLayout& layout = layouts.at({result.chosenLow.get(), c.size});
+        const ErrorProbe& probe = probes.at(result.chosenLow.get());
+        std::vector<glm::ivec2> texels;
+        std::unordered_map<std::uint64_t, bool> seen;
+        for (std::size_t p = 0; p < probe.truth.size() && static_cast<int>(texels.size()) < options.rayTexels; ++p) {
+            if (probe.lowTriangle[p] < 0) continue;
+            const Taps taps = tapsAt(low, probe.lowTriangle[p], probe.lowBarycentrics[p], c.size, c.size);
+            const glm::ivec2 t = taps.texel[0];
+            if (layout.raster.at(t.x, t.y).triangle >= 0 && seen.emplace(key(t), true).second) texels.push_back(t);
+        }
+        auto bakeWith = [&](int rays) {
+            Settings s = settings;
+            s.width = s.height = c.size;
+            s.samples = c.samples;
+            s.sampleOffsets.clear();
+            s.occlusionRays = settings.occlusionRays > 0 ? rays : 0;
+            s.bentRays = settings.bentRays > 0 ? rays : 0;
+            s.displacement = false;
+            s.progress = nullptr;
+            return bakeTexels(low, high, s, layout.raster, texels);
+        };
+        const Maps reference = bakeWith(options.referenceRays);
+        result.chosenRays = options.rays.back();
+        result.raysReached = false;
+        std::string rayLines;
+        for (int rays : options.rays) {
+            const Maps maps = bakeWith(rays);
+            RayCandidate r;
+            r.rays = rays;
+            r.bakeRays = layout.coveredTexels * static_cast<std::uint64_t>(rays);  // one shared hemisphere pass a texel
+            double se = 0.0, angle = 0.0;
+            std::size_t n = 0;
+            for (std::size_t i = 0; i < texels.size(); ++i) {
+                if (maps.coverage[i] != 1 || reference.coverage[i] != 1) continue;
+                ++n;
+                if (!maps.occlusion.empty()) {
+                    const double d = static_cast<double>(*maps.occlusion.at(static_cast<int>(i), 0)) - *reference.occlusion.at(static_cast<int>(i), 0);
+                    se += d * d;
+                }
+                if (!maps.bentNormals.empty()) {
+                    const float* a = maps.bentNormals.at(static_cast<int>(i), 0);
+                    const float* b = reference.bentNormals.at(static_cast<int>(i), 0);
+                    angle += angleBetween(normalised({a[0], a[1], a[2]}, glm::vec3(0, 0, 1)), normalised({b[0], b[1], b[2]}, glm::vec3(0, 0, 1)));
+                }
+            }
+            if (n == 0) throw Error("calibration: no texel for the occlusion calibration");
+            r.occlusionRmse = std::sqrt(se / static_cast<double>(n));
+            r.bentMeanDegrees = angle / static_cast<double>(n);
+            result.rayCandidates.push_back(r);
+            rayLines += fmt::format("  {:>5} rays: occlusion RMSE {:.4f}, bent normals {:.3f} deg (vs {} rays, {} texels), bake {:.1f} M rays\n",
+                                    rays, r.occlusionRmse, r.bentMeanDegrees, options.referenceRays, n,
+                                    static_cast<double>(r.bakeRays) / 1e6);
+            const bool occlusionOk = settings.occlusionRays == 0 || r.occlusionRmse < options.targetOcclusionRmse;
+            const bool bentOk = settings.bentRays == 0 || r.bentMeanDegrees < options.targetDegrees;
+            if (occlusionOk && bentOk) {
+                result.chosenRays = rays;
+                result.raysReached = true;
+                break;
+            }
+        }
+        result.report += rayLines;
+        const std::string goal = fmt::format("{}{}{}", settings.occlusionRays > 0 ? fmt::format("occlusion RMSE < {:.3g}", options.targetOcclusionRmse) : "",
+                                             settings.occlusionRays > 0 && settings.bentRays > 0 ? " and " : "",
+                                             settings.bentRays > 0 ? fmt::format("bent normals < {:.3g} deg", options.targetDegrees) : "");
+        decision += result.raysReached ? fmt::format("; {} rays, the fewest with {}", result.chosenRays, goal)
+                                       : fmt::format("; {} rays: NO candidate count reached {}", result.chosenRays, goal);
+    }
+    result.seconds = seconds(start);
+    result.report += decision + fmt::format(" (calibration {:.2f} s)\n", result.seconds);
     return result;
 }
 

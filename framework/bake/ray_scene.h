@@ -26,6 +26,14 @@ public:
     RayScene& operator=(const RayScene&) = delete;
 
     RTCSceneTy* scene() const { return scene_; }
+
+    struct Hit {
+        float t = 0.0f;
+        std::uint32_t triangle = 0;
+        glm::vec3 barycentrics{0.0f};
+    };
+    // The closest hit of one ray in [tnear, tfar]; false on a miss.
+    bool intersect(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar, Hit* hit) const;
     const Mesh& mesh() const { return mesh_; }
     // Scene size, for self-intersection offsets.
     float extent() const { return extent_; }

@@ -2,6 +2,7 @@
 // layout of a low-poly one. Maps use the OpenGL / glTF convention: uv (0,0) is the bottom-left corner
 // of the image, tangent-space green is +B (+Y up), and vectors are encoded as n * 0.5 + 0.5.
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -52,7 +53,8 @@ int run(int argc, char** argv) {
     std::string lowPath, highPath, outPath, occlusionOut, bentOut, displacementOut, cagePath;
     int size = 0, width = 0, height = 0;
     bool json = false, sixteen = false, frontOnly = false;
-    double targetError = 0.0;
+    double targetError = 0.0, targetOcclusion = 0.02;
+    bool samplesGiven = false, occlusionAuto = false, bentAuto = false;
     std::string space = "tangent", tie = "normal";
     bool mikktspace = false;
     nm::bake::Settings s;
@@ -77,13 +79,26 @@ int run(int argc, char** argv) {
                     mikktspace = v == "mikktspace";
                 })
         .option("--samples", "N", "samples per texel (5, 10, 17, ... = centre + stratified grid)",
-                [&](const std::string& v) { s.samples = nm::parseInt("--samples", v, 1, 1024); })
-        .option("--target-error", "DEG", "choose the fewest samples/texel whose calibrated mean normal error is under DEG",
+                [&](const std::string& v) {
+                    s.samples = nm::parseInt("--samples", v, 1, 1024);
+                    samplesGiven = true;
+                })
+        .option("--target-error", "DEG",
+                "choose the cheapest map size and samples/texel (and rays given as auto) whose calibrated normal error "
+                "is under DEG; --size / --width / --height / --samples given stay fixed",
                 [&](const std::string& v) { targetError = nm::parseFloat("--target-error", v); })
-        .option("--occlusion", "RAYS", "ambient occlusion with RAYS cosine-weighted rays",
-                [&](const std::string& v) { s.occlusionRays = nm::parseInt("--occlusion", v, 1, 1 << 20); })
-        .option("--bent", "RAYS", "bent normals with RAYS rays",
-                [&](const std::string& v) { s.bentRays = nm::parseInt("--bent", v, 1, 1 << 20); })
+        .option("--target-occlusion-error", "RMSE", "with --target-error: occlusion RMSE the ray count must reach (default 0.02)",
+                [&](const std::string& v) { targetOcclusion = nm::parseFloat("--target-occlusion-error", v); })
+        .option("--occlusion", "RAYS", "ambient occlusion with RAYS cosine-weighted rays (auto: chosen by --target-error)",
+                [&](const std::string& v) {
+                    if (v == "auto") occlusionAuto = true;
+                    else s.occlusionRays = nm::parseInt("--occlusion", v, 1, 1 << 20);
+                })
+        .option("--bent", "RAYS", "bent normals with RAYS rays (auto: chosen by --target-error)",
+                [&](const std::string& v) {
+                    if (v == "auto") bentAuto = true;
+                    else s.bentRays = nm::parseInt("--bent", v, 1, 1 << 20);
+                })
         .option("--occlusion-out", "FILE", "separate grey occlusion map", [&](const std::string& v) { occlusionOut = v; })
         .option("--bent-out", "FILE", "bent-normal map (default OUT_bent)", [&](const std::string& v) { bentOut = v; })
         .option("--displacement-out", "FILE", "displacement along the low-poly normal (.exr keeps distances)",
@@ -124,6 +139,14 @@ int run(int argc, char** argv) {
     if (tie != "normal" && tie != "front") throw nm::Error("--tie: expected normal or front, got '" + tie + "'");
     s.tieByNormal = tie == "normal";
     s.frontOnly = frontOnly;
+    // Without a count (an output file alone, or auto) --target-error chooses the rays, else 261.
+    if ((occlusionAuto || bentAuto) && targetError == 0.0) throw nm::Error("--occlusion / --bent auto needs --target-error");
+    if (targetError != 0.0 && !occlusionOut.empty() && s.occlusionRays == 0) occlusionAuto = true;
+    if (targetError != 0.0 && !bentOut.empty() && s.bentRays == 0) bentAuto = true;
+    if ((occlusionAuto || bentAuto) && (s.occlusionRays > 0 || s.bentRays > 0))
+        throw nm::Error("--target-error chooses one ray count for occlusion and bent normals: give both as auto or both as counts");
+    if (occlusionAuto) s.occlusionRays = 261;  // placeholders until the calibration chooses
+    if (bentAuto) s.bentRays = 261;
     if (!occlusionOut.empty() && s.occlusionRays == 0) s.occlusionRays = 261;
     if (!bentOut.empty() && s.bentRays == 0) s.bentRays = 261;
     if (s.bentRays > 0 && bentOut.empty()) bentOut = besideOutput(outPath, "_bent").string();
@@ -154,15 +177,37 @@ int run(int argc, char** argv) {
     }
     if (isatty(fileno(stderr)) && !json) s.progress = printProgress;
 
+    std::unique_ptr<nm::bake::PreparedHigh> prepared;
+    std::string calibrationJson;
     if (targetError != 0.0) {
+        prepared = std::make_unique<nm::bake::PreparedHigh>(high);
         nm::bake::CalibrationOptions options;
         options.targetDegrees = targetError;
-        const nm::bake::Calibration c = nm::bake::calibrateSamples(low, high, s, options);
-        std::fputs(c.explanation.c_str(), stderr);
-        s.samples = c.chosenSamples;
+        options.targetOcclusionRmse = targetOcclusion;
+        options.chooseRays = occlusionAuto || bentAuto;
+        if (size || width || height) {
+            if (s.width != s.height) throw nm::Error("--target-error: the calibration knows square maps only (give --size)");
+            options.sizes = {s.width};
+        } else {
+            options.sizes = {128, 256, 512, 1024, 2048};
+        }
+        if (samplesGiven) options.samples = {s.samples};
+        const std::string outExt = nm::lowerExtension(outPath);
+        options.error.quantisationLevels = outExt == ".exr" ? 0 : sixteen ? 65535 : 255;
+        const auto lowShared = std::shared_ptr<const nm::Mesh>(&low, [](const nm::Mesh*) {});  // the one layout
+        const nm::bake::Calibration c =
+            nm::bake::calibrate(*prepared, [&](std::size_t, int) { return lowShared; }, s, options);
+        if (!json) std::fputs(c.report.c_str(), stderr);
+        calibrationJson = c.json();
+        s.width = s.height = c.chosen.size;
+        s.samples = c.chosen.samples;
+        if (options.chooseRays) {
+            if (s.occlusionRays > 0) s.occlusionRays = c.chosenRays;
+            if (s.bentRays > 0) s.bentRays = c.chosenRays;
+        }
     }
     nm::bake::Stats stats;
-    const nm::bake::Maps maps = nm::bake::bake(low, high, s, &stats);
+    const nm::bake::Maps maps = prepared ? nm::bake::bake(low, *prepared, s, &stats) : nm::bake::bake(low, high, s, &stats);
 
     auto formatFor = [&](const std::filesystem::path& p) {
         return sixteen && nm::lowerExtension(p) != ".exr" ? nm::PixelFormat::UInt16 : nm::defaultFormatFor(p);
@@ -186,12 +231,13 @@ int run(int argc, char** argv) {
         std::printf("{\"width\": %d, \"height\": %d, \"texels\": %llu, \"covered_texels\": %llu, \"dilated_texels\": %llu, "
                     "\"samples\": %llu, \"rays\": %llu, \"hits\": %llu, \"misses\": %llu, \"occlusion_rays\": %llu, "
                     "\"escaped_rays\": %llu, \"degenerate_uv_triangles\": %llu, \"displacement_range\": %g, "
-                    "\"seconds\": %.4f}\n",
+                    "\"seconds\": %.4f%s}\n",
                     s.width, s.height, (unsigned long long)stats.texels, (unsigned long long)stats.coveredTexels,
                     (unsigned long long)stats.dilatedTexels, (unsigned long long)stats.samples,
                     (unsigned long long)stats.rays, (unsigned long long)stats.hits, (unsigned long long)stats.misses,
                     (unsigned long long)stats.occlusionRays, (unsigned long long)stats.escapedRays,
-                    (unsigned long long)stats.degenerateUvTriangles, static_cast<double>(range), stats.seconds);
+                    (unsigned long long)stats.degenerateUvTriangles, static_cast<double>(range), stats.seconds,
+                    calibrationJson.empty() ? "" : (", \"calibration\": " + calibrationJson).c_str());
     } else {
         std::fprintf(stderr, "baked %dx%d: %llu texels covered, %llu hits, %llu misses, %.2f s\n", s.width, s.height,
                      (unsigned long long)stats.coveredTexels, (unsigned long long)stats.hits,

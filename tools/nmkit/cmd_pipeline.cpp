@@ -2,6 +2,8 @@
 // From a high-poly mesh to a ready asset: simplify -> unwrap -> MikkTSpace tangents -> bake (tangent-space
 // normals, occlusion, bent normals) -> glTF with the maps as its material's textures.
 #include <chrono>
+#include <map>
+#include <memory>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -54,14 +56,22 @@ std::filesystem::path beside(const std::filesystem::path& asset, const std::stri
     return asset.parent_path() / (asset.stem().string() + suffix);
 }
 
+// The candidate triangle budgets for --target-error: doublings below the high-poly count.
+std::vector<std::size_t> budgetsBelow(std::size_t highTriangles) {
+    std::vector<std::size_t> out;
+    for (std::size_t t = 500; t <= 16000 && t * 2 <= highTriangles; t *= 2) out.push_back(t);
+    if (out.empty()) out.push_back(std::max<std::size_t>(4, highTriangles / 2));
+    return out;
+}
+
 int run(int argc, char** argv) {
     std::string input, output;
     nm::SimplifyOptions simplify;
     simplify.targetTriangles = 4800;
     nm::UnwrapOptions unwrap;
     int occlusionRays = 0;
-    bool bent = false, json = false;
-    double targetError = 0.0;
+    bool bent = false, json = false, trianglesGiven = false, sizeGiven = false, occlusionAuto = false;
+    double targetError = 0.0, targetOcclusion = 0.02;
     nm::ArgParser args(argv[0], "Simplify, unwrap, bake normal / occlusion / bent-normal maps and export glTF 2.0.");
     args.positional("HIGH", "high-poly input mesh", &input)
         .option("-o", "ASSET", "output .gltf (with .bin and PNG maps beside it) or .glb (required)",
@@ -69,38 +79,40 @@ int run(int argc, char** argv) {
         .option("--triangles", "N", "low-poly triangle budget (default 4800)",
                 [&](const std::string& v) {
                     simplify.targetTriangles = static_cast<std::size_t>(nm::parseInt("--triangles", v, 4, 1 << 28));
+                    trianglesGiven = true;
                 })
         .option("--size", "N", "map size and atlas target (default 1024)",
-                [&](const std::string& v) { unwrap.size = nm::parseInt("--size", v, 16, 16384); })
-        .option("--target-error", "DEG", "samples/texel: the fewest whose calibrated mean normal error is under DEG",
+                [&](const std::string& v) {
+                    unwrap.size = nm::parseInt("--size", v, 16, 16384);
+                    sizeGiven = true;
+                })
+        .option("--target-error", "DEG",
+                "choose the cheapest triangle count, map size and samples/texel (and occlusion rays with --occlusion auto "
+                "or --bent) whose calibrated normal error is under DEG; --triangles / --size given stay fixed",
                 [&](const std::string& v) { targetError = nm::parseFloat("--target-error", v); })
+        .option("--target-occlusion-error", "RMSE", "with --target-error: occlusion RMSE the ray count must reach (default 0.02)",
+                [&](const std::string& v) { targetOcclusion = nm::parseFloat("--target-occlusion-error", v); })
         .option("--padding", "PX", "texels between uv charts (default 4)",
                 [&](const std::string& v) { unwrap.padding = nm::parseInt("--padding", v, 0, 256); })
-        .option("--occlusion", "RAYS", "bake ambient occlusion with RAYS rays",
-                [&](const std::string& v) { occlusionRays = nm::parseInt("--occlusion", v, 1, 1 << 20); })
-        .flag("--bent", "bake bent normals too (as many rays as --occlusion, else 261)", &bent)
-        .flag("--json", "print the stage timings as JSON on stdout (and no progress)", &json);
+        .option("--occlusion", "RAYS", "bake ambient occlusion with RAYS rays (auto: chosen by --target-error)",
+                [&](const std::string& v) {
+                    if (v == "auto") occlusionAuto = true;
+                    else occlusionRays = nm::parseInt("--occlusion", v, 1, 1 << 20);
+                })
+        .flag("--bent", "bake bent normals too (as many rays as --occlusion, else 261 or, with --target-error, chosen)", &bent)
+        .flag("--json", "print the stage timings (and the calibration) as JSON on stdout (and no progress)", &json);
     if (!args.parse(argc, argv)) return 0;
     if (output.empty()) throw nm::Error(std::string(argv[0]) + ": missing -o ASSET (see --help)");
     const std::string ext = nm::lowerExtension(output);
     if (ext != ".gltf" && ext != ".glb")
         throw nm::Error(fmt::format("{}: the asset must be .gltf or .glb, got '{}'", argv[0], output));
+    if (occlusionAuto && targetError == 0.0) throw nm::Error("--occlusion auto needs --target-error");
+    const bool chooseRays = targetError != 0.0 && (occlusionAuto || (bent && occlusionRays == 0));
+    if (occlusionAuto) occlusionRays = 261;  // a placeholder until the calibration chooses
 
     Stages stages(json);
     const nm::Mesh high = nm::readMesh(input);
     stages.done("read", fmt::format("{}: {} triangles", input, high.triangleCount()));
-
-    const nm::SimplifyResult simplified = nm::simplify(high, simplify);
-    stages.done("simplify", fmt::format("{} -> {} triangles, geometric error {:.3g}", high.triangleCount(),
-                                        simplified.mesh.triangleCount(), simplified.absoluteError));
-
-    nm::UnwrapResult atlas = nm::unwrap(simplified.mesh, unwrap);
-    stages.done("unwrap", fmt::format("{} charts, utilisation {:.3f} at {}^2, L2 stretch {:.3f}", atlas.quality.charts,
-                                      atlas.quality.utilisation, unwrap.size, atlas.quality.l2Stretch));
-
-    nm::Mesh low = std::move(atlas.mesh);
-    nm::computeMikkTSpaceTangents(low);
-    stages.done("tangents", fmt::format("MikkTSpace, {} vertices", low.vertexCount()));
 
     nm::bake::Settings settings;
     settings.width = settings.height = unwrap.size;
@@ -108,16 +120,79 @@ int run(int argc, char** argv) {
     settings.occlusionRays = occlusionRays;
     settings.bentRays = bent ? (occlusionRays > 0 ? occlusionRays : 261) : 0;
     settings.dilate = std::max(2, unwrap.padding);
+
+    // simplify -> unwrap at the map size -> MikkTSpace: the low-poly mesh for a budget and a size.
+    std::map<std::size_t, nm::SimplifyResult> simplified;
+    std::map<std::pair<std::size_t, int>, nm::AtlasQuality> atlases;
+    auto makeLow = [&](std::size_t triangles, int size) {
+        auto it = simplified.find(triangles);
+        if (it == simplified.end()) {
+            nm::SimplifyOptions o = simplify;
+            o.targetTriangles = triangles;
+            it = simplified.emplace(triangles, nm::simplify(high, o)).first;
+        }
+        nm::UnwrapOptions u = unwrap;
+        u.size = size;
+        nm::UnwrapResult atlas = nm::unwrap(it->second.mesh, u);
+        atlases[{triangles, size}] = atlas.quality;
+        auto low = std::make_shared<nm::Mesh>(std::move(atlas.mesh));
+        nm::computeMikkTSpaceTangents(*low);
+        return std::shared_ptr<const nm::Mesh>(low);
+    };
+
+    std::shared_ptr<const nm::Mesh> lowPtr;
+    std::unique_ptr<nm::bake::PreparedHigh> prepared;
+    std::string calibrationJson;
+    std::size_t budget = simplify.targetTriangles;
     if (targetError != 0.0) {
+        prepared = std::make_unique<nm::bake::PreparedHigh>(high);
         nm::bake::CalibrationOptions options;
         options.targetDegrees = targetError;
-        const nm::bake::Calibration c = nm::bake::calibrateSamples(low, high, settings, options);
-        if (!json) std::fputs(c.explanation.c_str(), stderr);
-        settings.samples = c.chosenSamples;
-        stages.done("calibrate", fmt::format("{} samples/texel for {:.3g} deg", c.chosenSamples, targetError));
+        options.targetOcclusionRmse = targetOcclusion;
+        options.chooseRays = chooseRays;
+        options.triangles = trianglesGiven ? std::vector<std::size_t>{simplify.targetTriangles} : budgetsBelow(high.triangleCount());
+        if (sizeGiven) options.sizes = {unwrap.size};
+        else options.sizes = {128, 256, 512, 1024, 2048};
+        const nm::bake::Calibration c = nm::bake::calibrate(*prepared, makeLow, settings, options);
+        if (!json) std::fputs(c.report.c_str(), stderr);
+        calibrationJson = c.json();
+        lowPtr = c.chosenLow;
+        unwrap.size = settings.width = settings.height = c.chosen.size;
+        settings.samples = c.chosen.samples;
+        if (chooseRays) {
+            if (settings.occlusionRays > 0) settings.occlusionRays = c.chosenRays;
+            if (settings.bentRays > 0) settings.bentRays = c.chosenRays;
+        }
+        budget = c.chosen.budget;
+        stages.done("calibrate", fmt::format("{} candidates, chose {} triangles, {}^2, {} samples/texel{}", c.candidates.size(),
+                                             c.chosen.triangles, c.chosen.size, c.chosen.samples,
+                                             chooseRays ? fmt::format(", {} rays", c.chosenRays) : ""));
+    } else {
+        simplified.emplace(budget, nm::simplify(high, simplify));
     }
+    // With --target-error these ran inside the calibration (its time); the lines say what was kept.
+    const nm::SimplifyResult& simple = simplified.at(budget);
+    stages.done("simplify", fmt::format("{} -> {} triangles, geometric error {:.3g}", high.triangleCount(),
+                                        simple.mesh.triangleCount(), simple.absoluteError));
+    if (!lowPtr) {
+        nm::UnwrapResult atlas = nm::unwrap(simple.mesh, unwrap);
+        atlases[{budget, unwrap.size}] = atlas.quality;
+        auto made = std::make_shared<nm::Mesh>(std::move(atlas.mesh));
+        stages.done("unwrap", fmt::format("{} charts, utilisation {:.3f} at {}^2, L2 stretch {:.3f}", atlas.quality.charts,
+                                          atlas.quality.utilisation, unwrap.size, atlas.quality.l2Stretch));
+        nm::computeMikkTSpaceTangents(*made);
+        lowPtr = made;
+    } else {
+        const nm::AtlasQuality& q = atlases.at({budget, unwrap.size});
+        stages.done("unwrap", fmt::format("{} charts, utilisation {:.3f} at {}^2, L2 stretch {:.3f}", q.charts, q.utilisation,
+                                          unwrap.size, q.l2Stretch));
+    }
+    stages.done("tangents", fmt::format("MikkTSpace, {} vertices", lowPtr->vertexCount()));
+    const nm::Mesh& low = *lowPtr;
+
     nm::bake::Stats stats;
-    const nm::bake::Maps maps = nm::bake::bake(low, high, settings, &stats);
+    const nm::bake::Maps maps =
+        prepared ? nm::bake::bake(low, *prepared, settings, &stats) : nm::bake::bake(low, high, settings, &stats);
     stages.done("bake", fmt::format("{} texels, {} hits, {} misses, {} occlusion rays", stats.coveredTexels,
                                     stats.hits, stats.misses, stats.occlusionRays));
 
@@ -127,7 +202,7 @@ int run(int argc, char** argv) {
     const std::filesystem::path normalPath = beside(asset, "_normal.png");
     nm::writeImage(normalPath, nm::bake::encodeVectors(maps.normals, maps.coverage, glm::vec3(0.5f, 0.5f, 1.0f)));
     material.normalTexture = normalPath.filename().string();
-    if (occlusionRays > 0) {
+    if (settings.occlusionRays > 0) {
         const std::filesystem::path occlusionPath = beside(asset, "_occlusion.png");
         nm::writeImage(occlusionPath, maps.occlusion);  // grey: glTF reads occlusion from R
         material.occlusionTexture = occlusionPath.filename().string();
@@ -139,7 +214,11 @@ int run(int argc, char** argv) {
 
     nm::writeGltf(asset, low, material);
     stages.done("export", output);
-    if (json) std::printf("%s\n", stages.json().c_str());
+    if (json) {
+        std::string out = stages.json();
+        if (!calibrationJson.empty()) out = "{\"stages\": " + out + ", \"calibration\": " + calibrationJson + "}";
+        std::printf("%s\n", out.c_str());
+    }
     return 0;
 }
 
