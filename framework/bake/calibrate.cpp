@@ -245,13 +245,29 @@ ErrorProbe probeLowPoly(const Mesh& high, const Mesh& low, const AssetErrorOptio
     probe.truth = normals;
     probe.lowTriangle.assign(points.size(), -1);
     probe.lowBarycentrics.assign(points.size(), glm::vec3(0.0f));
+    // The nearest low-poly surface facing the same way as the high-poly one (a viewer who sees p sees a
+    // front face there); surfaces facing away are walked past.
+    auto faceNormal = [&](std::uint32_t t) {
+        const std::uint32_t* i = &low.indices[3 * t];
+        return glm::cross(low.positions[i[1]] - low.positions[i[0]], low.positions[i[2]] - low.positions[i[0]]);
+    };
+    const float step = 1e-6f * scene.extent();
+    auto nearestFacing = [&](const glm::vec3& origin, const glm::vec3& dir, const glm::vec3& normal, float tfar, RayScene::Hit* hit) {
+        float tnear = 0.0f;
+        for (int layer = 0; layer < 16; ++layer) {
+            if (!scene.intersect(origin, dir, tnear, tfar, hit)) return false;
+            if (glm::dot(faceNormal(hit->triangle), normal) > 0.0f) return true;
+            tnear = hit->t + std::max(step, hit->t * 1e-6f);
+        }
+        return false;
+    };
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
         enableFlushToZero();
         for (std::size_t p = r.begin(); p != r.end(); ++p) {
-            RayScene::Hit front, back, *best = nullptr;
-            const bool f = scene.intersect(points[p], normals[p], 0.0f, maxOffset, &front);
-            const bool k = scene.intersect(points[p], -normals[p], 0.0f, f ? front.t : maxOffset, &back);
-            best = k ? &back : (f ? &front : nullptr);
+            RayScene::Hit front, back;
+            const bool f = nearestFacing(points[p], normals[p], normals[p], maxOffset, &front);
+            const bool k = nearestFacing(points[p], -normals[p], normals[p], f ? front.t : maxOffset, &back);
+            const RayScene::Hit* best = k ? &back : (f ? &front : nullptr);
             if (!best) continue;
             probe.lowTriangle[p] = static_cast<std::int32_t>(best->triangle);
             probe.lowBarycentrics[p] = best->barycentrics;

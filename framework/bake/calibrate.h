@@ -29,7 +29,7 @@ struct ErrorProbe {
 };
 
 struct AssetErrorOptions {
-    int points = 2048;
+    int points = 4096;
     std::uint32_t seed = 1;
     float maxOffset = 0.0f;  // 0: 2 % of the high-poly bounding-box diagonal
     int quantisationLevels = 255;  // 255: 8-bit files, 65535: 16-bit, 0: float (no quantisation)

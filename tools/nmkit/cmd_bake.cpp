@@ -54,6 +54,7 @@ int run(int argc, char** argv) {
     int size = 0, width = 0, height = 0;
     bool json = false, sixteen = false, frontOnly = false;
     double targetError = 0.0, targetOcclusion = 0.02;
+    int calibrationPoints = 4096;
     bool samplesGiven = false, occlusionAuto = false, bentAuto = false;
     std::string space = "tangent", tie = "normal";
     bool mikktspace = false;
@@ -89,6 +90,8 @@ int run(int argc, char** argv) {
                 [&](const std::string& v) { targetError = nm::parseFloat("--target-error", v); })
         .option("--target-occlusion-error", "RMSE", "with --target-error: occlusion RMSE the ray count must reach (default 0.02)",
                 [&](const std::string& v) { targetOcclusion = nm::parseFloat("--target-occlusion-error", v); })
+        .option("--calibration-points", "N", "with --target-error: high-poly surface points the error is measured at (default 4096)",
+                [&](const std::string& v) { calibrationPoints = nm::parseInt("--calibration-points", v, 64, 1 << 22); })
         .option("--occlusion", "RAYS", "ambient occlusion with RAYS cosine-weighted rays (auto: chosen by --target-error)",
                 [&](const std::string& v) {
                     if (v == "auto") occlusionAuto = true;
@@ -185,6 +188,7 @@ int run(int argc, char** argv) {
         options.targetDegrees = targetError;
         options.targetOcclusionRmse = targetOcclusion;
         options.chooseRays = occlusionAuto || bentAuto;
+        options.error.points = calibrationPoints;
         if (size || width || height) {
             if (s.width != s.height) throw nm::Error("--target-error: the calibration knows square maps only (give --size)");
             options.sizes = {s.width};
@@ -208,6 +212,20 @@ int run(int argc, char** argv) {
     }
     nm::bake::Stats stats;
     const nm::bake::Maps maps = prepared ? nm::bake::bake(low, *prepared, s, &stats) : nm::bake::bake(low, high, s, &stats);
+    if (prepared) {
+        // The finished map at other points than the calibration's: what the target promised.
+        nm::bake::AssetErrorOptions check;
+        check.seed = 2;
+        check.points = 16384;
+        check.quantisationLevels = nm::lowerExtension(outPath) == ".exr" ? 0 : sixteen ? 65535 : 255;
+        const nm::bake::AssetError e = nm::bake::measureAssetError(
+            low, nm::bake::probeLowPoly(prepared->mesh(), low, check), maps, s.space, check.quantisationLevels);
+        calibrationJson.insert(calibrationJson.size() - 1, fmt::format(", \"final_mean_degrees\": {:.4f}, \"final_p95_degrees\": {:.4f}",
+                                                                        e.meanDegrees, e.p95Degrees));
+        if (!json)
+            std::fprintf(stderr, "check: the finished map at %zu other points: mean %.3f deg, p95 %.2f deg (target %g)\n",
+                         e.points, e.meanDegrees, e.p95Degrees, targetError);
+    }
 
     auto formatFor = [&](const std::filesystem::path& p) {
         return sixteen && nm::lowerExtension(p) != ".exr" ? nm::PixelFormat::UInt16 : nm::defaultFormatFor(p);

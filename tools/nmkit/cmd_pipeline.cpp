@@ -72,6 +72,7 @@ int run(int argc, char** argv) {
     int occlusionRays = 0;
     bool bent = false, json = false, trianglesGiven = false, sizeGiven = false, occlusionAuto = false;
     double targetError = 0.0, targetOcclusion = 0.02;
+    int calibrationPoints = 4096;
     nm::ArgParser args(argv[0], "Simplify, unwrap, bake normal / occlusion / bent-normal maps and export glTF 2.0.");
     args.positional("HIGH", "high-poly input mesh", &input)
         .option("-o", "ASSET", "output .gltf (with .bin and PNG maps beside it) or .glb (required)",
@@ -92,6 +93,8 @@ int run(int argc, char** argv) {
                 [&](const std::string& v) { targetError = nm::parseFloat("--target-error", v); })
         .option("--target-occlusion-error", "RMSE", "with --target-error: occlusion RMSE the ray count must reach (default 0.02)",
                 [&](const std::string& v) { targetOcclusion = nm::parseFloat("--target-occlusion-error", v); })
+        .option("--calibration-points", "N", "with --target-error: high-poly surface points the error is measured at (default 4096)",
+                [&](const std::string& v) { calibrationPoints = nm::parseInt("--calibration-points", v, 64, 1 << 22); })
         .option("--padding", "PX", "texels between uv charts (default 4)",
                 [&](const std::string& v) { unwrap.padding = nm::parseInt("--padding", v, 0, 256); })
         .option("--occlusion", "RAYS", "bake ambient occlusion with RAYS rays (auto: chosen by --target-error)",
@@ -150,6 +153,7 @@ int run(int argc, char** argv) {
         options.targetDegrees = targetError;
         options.targetOcclusionRmse = targetOcclusion;
         options.chooseRays = chooseRays;
+        options.error.points = calibrationPoints;
         options.triangles = trianglesGiven ? std::vector<std::size_t>{simplify.targetTriangles} : budgetsBelow(high.triangleCount());
         if (sizeGiven) options.sizes = {unwrap.size};
         else options.sizes = {128, 256, 512, 1024, 2048};
@@ -195,6 +199,18 @@ int run(int argc, char** argv) {
         prepared ? nm::bake::bake(low, *prepared, settings, &stats) : nm::bake::bake(low, high, settings, &stats);
     stages.done("bake", fmt::format("{} texels, {} hits, {} misses, {} occlusion rays", stats.coveredTexels,
                                     stats.hits, stats.misses, stats.occlusionRays));
+    if (prepared) {
+        // The finished asset at other points than the calibration's: what the target promised.
+        nm::bake::AssetErrorOptions check;
+        check.seed = 2;
+        check.points = 16384;
+        const nm::bake::AssetError e = nm::bake::measureAssetError(
+            low, nm::bake::probeLowPoly(prepared->mesh(), low, check), maps, settings.space, check.quantisationLevels);
+        calibrationJson.insert(calibrationJson.size() - 1, fmt::format(", \"final_mean_degrees\": {:.4f}, \"final_p95_degrees\": {:.4f}",
+                                                                        e.meanDegrees, e.p95Degrees));
+        stages.done("check", fmt::format("the finished asset at {} other points: mean {:.3f} deg, p95 {:.2f} deg (target {:.3g})",
+                                         e.points, e.meanDegrees, e.p95Degrees, targetError));
+    }
 
     // Map files beside the asset; the glTF refers to them by name.
     const std::filesystem::path asset(output);
