@@ -20,6 +20,7 @@
 #include "geometry/mikktspace_tangents.h"
 #include "geometry/simplify.h"
 #include "geometry/uv_atlas.h"
+#include "io/image.h"
 #include "io/mesh_io.h"
 #include "support/run_tool.h"
 #include "support/test_data.h"
@@ -296,6 +297,36 @@ TEST(Calibrate, BakeCommandReportsItsChoice) {
     const std::string json = text.str();
     EXPECT_NE(json.find("\"calibration\": {\"reached\": true"), std::string::npos) << json;
     EXPECT_NE(json.find("\"why\": \"chose 1000 triangles"), std::string::npos) << json;
+}
+
+}  // namespace
+
+namespace {
+
+// nmkit pipeline --target-error with the triangle budget given: the map size is chosen, the asset is
+// written at it, and --json nests the stage timings beside the calibration and the finished asset's check.
+TEST(Calibrate, PipelineCommandChoosesTheMapSize) {
+    const auto dir = nm::test::scratchDir();
+    nm::writeMesh(dir / "high.obj", high());
+    const std::string command = std::string(NMKIT_BIN_DIR) + "/nmkit pipeline " + (dir / "high.obj").string() +
+                                " --triangles 2000 --calibration-points 1024 --target-error 0.4 --json -o " +
+                                (dir / "a.gltf").string() + " > " + (dir / "out.json").string() + " 2> " +
+                                (dir / "err.txt").string();
+    ASSERT_EQ(std::system(command.c_str()), 0);
+    std::stringstream text;
+    text << std::ifstream(dir / "out.json").rdbuf();
+    const std::string json = text.str();
+    EXPECT_EQ(json.rfind("{\"stages\": {\"read\": ", 0), 0u) << json;
+    EXPECT_NE(json.find("\"calibrate\": "), std::string::npos) << json;
+    EXPECT_NE(json.find("\"reached\": true, \"chosen\": {\"triangles\": "), std::string::npos) << json;
+    EXPECT_NE(json.find("\"final_mean_degrees\": "), std::string::npos) << json;
+    // 128^2 is too coarse for 0.4 deg on this field; the written normal map has the chosen size.
+    const std::size_t at = json.find("\"chosen\": {");
+    ASSERT_NE(at, std::string::npos);
+    const std::size_t sizeAt = json.find("\"size\": ", at);
+    const int size = std::atoi(json.c_str() + sizeAt + 8);
+    EXPECT_GT(size, 128) << json;
+    EXPECT_EQ(nm::readImage(dir / "a_normal.png").width, size);
 }
 
 }  // namespace

@@ -124,9 +124,13 @@ int run(int argc, char** argv) {
     settings.bentRays = bent ? (occlusionRays > 0 ? occlusionRays : 261) : 0;
     settings.dilate = std::max(2, unwrap.padding);
 
-    // simplify -> unwrap at the map size -> MikkTSpace: the low-poly mesh for a budget and a size.
+    // simplify -> unwrap -> MikkTSpace: the low-poly mesh for a budget and a map size. Packing at large
+    // sizes costs seconds (1.6 s at 1024^2, 9 s at 2048^2 for the bunny at 2k triangles), so the
+    // calibration packs at most at kLargestPack and larger maps take that layout as it is (its padding
+    // grows with the map); the asset is then exactly what was calibrated.
+    constexpr int kLargestPack = 512;
     std::map<std::size_t, nm::SimplifyResult> simplified;
-    std::map<std::pair<std::size_t, int>, nm::AtlasQuality> atlases;
+    std::map<std::pair<std::size_t, int>, std::shared_ptr<const nm::Mesh>> packed;
     auto makeLow = [&](std::size_t triangles, int size) {
         auto it = simplified.find(triangles);
         if (it == simplified.end()) {
@@ -134,13 +138,17 @@ int run(int argc, char** argv) {
             o.targetTriangles = triangles;
             it = simplified.emplace(triangles, nm::simplify(high, o)).first;
         }
-        nm::UnwrapOptions u = unwrap;
-        u.size = size;
-        nm::UnwrapResult atlas = nm::unwrap(it->second.mesh, u);
-        atlases[{triangles, size}] = atlas.quality;
-        auto low = std::make_shared<nm::Mesh>(std::move(atlas.mesh));
-        nm::computeMikkTSpaceTangents(*low);
-        return std::shared_ptr<const nm::Mesh>(low);
+        const int packSize = std::min(size, kLargestPack);
+        auto& slot = packed[{triangles, packSize}];
+        if (!slot) {
+            nm::UnwrapOptions u = unwrap;
+            u.size = packSize;
+            nm::UnwrapResult atlas = nm::unwrap(it->second.mesh, u);
+            auto low = std::make_shared<nm::Mesh>(std::move(atlas.mesh));
+            nm::computeMikkTSpaceTangents(*low);
+            slot = low;
+        }
+        return slot;
     };
 
     std::shared_ptr<const nm::Mesh> lowPtr;
@@ -180,14 +188,13 @@ int run(int argc, char** argv) {
                                         simple.mesh.triangleCount(), simple.absoluteError));
     if (!lowPtr) {
         nm::UnwrapResult atlas = nm::unwrap(simple.mesh, unwrap);
-        atlases[{budget, unwrap.size}] = atlas.quality;
         auto made = std::make_shared<nm::Mesh>(std::move(atlas.mesh));
         stages.done("unwrap", fmt::format("{} charts, utilisation {:.3f} at {}^2, L2 stretch {:.3f}", atlas.quality.charts,
                                           atlas.quality.utilisation, unwrap.size, atlas.quality.l2Stretch));
         nm::computeMikkTSpaceTangents(*made);
         lowPtr = made;
     } else {
-        const nm::AtlasQuality& q = atlases.at({budget, unwrap.size});
+        const nm::AtlasQuality q = nm::measureAtlas(*lowPtr, unwrap.size);
         stages.done("unwrap", fmt::format("{} charts, utilisation {:.3f} at {}^2, L2 stretch {:.3f}", q.charts, q.utilisation,
                                           unwrap.size, q.l2Stretch));
     }
