@@ -3,13 +3,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <fstream>
 #include <string>
+#include <vector>
 
 #include <OpenImageIO/imageio.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/path_util.h"
+#include "io/exr_header_check.h"
 
 // The only file that includes OpenImageIO: it bundles its own copy of fmt, which must not meet ours.
 
@@ -26,7 +29,30 @@ unsigned quantize(float v, PixelFormat format) {
     return static_cast<unsigned>(std::lround(v * scale));
 }
 
+namespace {
+
+// OpenEXR trusts its header's sizes (see exr_header_check.h): check them first, whatever the extension,
+// since OpenImageIO tries every reader on a file its extension's reader rejects.
+void checkHeaderBeforeDecoding(const std::filesystem::path& path) {
+    constexpr std::uint64_t kHeaderBytesChecked = std::uint64_t(4) << 20;
+    std::error_code error;
+    const std::uint64_t fileSize = std::filesystem::file_size(path, error);
+    if (error) fail(path, "cannot read the image: " + error.message());
+    std::ifstream file(path, std::ios::binary);
+    std::vector<std::uint8_t> prefix(std::min<std::uint64_t>(fileSize, 4));
+    if (!file.read(reinterpret_cast<char*>(prefix.data()), static_cast<std::streamsize>(prefix.size())))
+        fail(path, "cannot read the image's first bytes");
+    if (!looksLikeExr(prefix)) return;
+    prefix.resize(std::min(fileSize, kHeaderBytesChecked));
+    if (!file.read(reinterpret_cast<char*>(prefix.data()) + 4, static_cast<std::streamsize>(prefix.size() - 4)))
+        fail(path, "cannot read the image's header");
+    checkExrHeader(prefix, fileSize, path, kMaxImageValues);
+}
+
+}  // namespace
+
 Image readImage(const std::filesystem::path& path) {
+    checkHeaderBeforeDecoding(path);
     OIIO::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);  // STACK.md pitfall 2
     auto in = OIIO::ImageInput::open(path.string(), &config);

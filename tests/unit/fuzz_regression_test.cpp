@@ -85,3 +85,98 @@ TEST(FuzzRegression, WideTruncatedImageIsAnErrorNotAnAllocation) {
     writeBytes(path, bmpHeader(8388611, 2, 25));
     EXPECT_THROW(nm::readImage(path), nm::Error);
 }
+
+namespace {
+
+// An OpenEXR file's start: magic, version 2 (scanline, single part), then the given attribute bytes.
+std::vector<unsigned char> exrStart() { return {0x76, 0x2f, 0x31, 0x01, 2, 0, 0, 0}; }
+
+void appendAttribute(std::vector<unsigned char>& b, const std::string& name, const std::string& type,
+                     std::uint32_t claimedSize, const std::vector<unsigned char>& value) {
+    b.insert(b.end(), name.begin(), name.end());
+    b.push_back(0);
+    b.insert(b.end(), type.begin(), type.end());
+    b.push_back(0);
+    const std::size_t at = b.size();
+    b.resize(at + 4);
+    put32(b, at, claimedSize);
+    b.insert(b.end(), value.begin(), value.end());
+}
+
+std::vector<unsigned char> box2i(std::int32_t xMin, std::int32_t yMin, std::int32_t xMax, std::int32_t yMax) {
+    std::vector<unsigned char> v(16);
+    put32(v, 0, static_cast<std::uint32_t>(xMin));
+    put32(v, 4, static_cast<std::uint32_t>(yMin));
+    put32(v, 8, static_cast<std::uint32_t>(xMax));
+    put32(v, 12, static_cast<std::uint32_t>(yMax));
+    return v;
+}
+
+std::string readImageError(const std::filesystem::path& path) {
+    try {
+        nm::readImage(path);
+    } catch (const nm::Error& e) {
+        return e.what();
+    }
+    return "no error";
+}
+
+}  // namespace
+
+// fuzz_image: a 23-byte file with the OpenEXR magic whose string attribute claims 1.9 GB. OpenEXR 3.1
+// allocated and cleared the claimed size before noticing the end of the file (60 ms per input, which
+// held the fuzzer to 17 inputs a second); the header check refuses it from the bytes, whatever the
+// file is called.
+TEST(FuzzRegression, ExrAttributeClaimingGigabytesIsRefusedBeforeDecoding) {
+    auto bytes = exrStart();
+    appendAttribute(bytes, "owner", "string", 1953720595u, {'a', 'b'});
+    const auto path = nm::test::scratchDir() / "claims.tif";
+    writeBytes(path, bytes);
+    const std::string error = readImageError(path);
+    EXPECT_NE(error.find("claims.tif: byte offset 21: OpenEXR attribute 'owner' claims 1953720595 bytes, but 2 bytes"),
+              std::string::npos)
+        << error;
+}
+
+TEST(FuzzRegression, ExrDataWindowLargerThanTheLimitIsRefused) {
+    auto bytes = exrStart();
+    appendAttribute(bytes, "dataWindow", "box2i", 16, box2i(0, 0, 1 << 20, 1 << 20));
+    bytes.push_back(0);
+    bytes.resize(bytes.size() + 64, 0);
+    const auto path = nm::test::scratchDir() / "window.exr";
+    writeBytes(path, bytes);
+    const std::string error = readImageError(path);
+    EXPECT_NE(error.find("the OpenEXR data window is 1048577x1048577"), std::string::npos) << error;
+}
+
+TEST(FuzzRegression, ExrShorterThanItsOffsetTableIsRefused) {
+    auto bytes = exrStart();
+    appendAttribute(bytes, "dataWindow", "box2i", 16, box2i(0, 0, 9, 4095));  // 16 chunks of 256 lines at least
+    bytes.push_back(0);
+    bytes.resize(bytes.size() + 100, 0);
+    const auto path = nm::test::scratchDir() / "short.exr";
+    writeBytes(path, bytes);
+    const std::string error = readImageError(path);
+    EXPECT_NE(error.find("ends before its chunk offset table (128 bytes or more were expected, 100 are left)"),
+              std::string::npos)
+        << error;
+}
+
+// The check must pass every EXR the project writes, and refuse each truncation of one cleanly.
+TEST(FuzzRegression, ExrHeaderCheckAcceptsRealFilesAndRefusesTheirTruncations) {
+    nm::Image image(37, 21, 3);
+    for (std::size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = static_cast<float>(i % 97) / 97.0f;
+    const auto path = nm::test::scratchDir() / "real.exr";
+    nm::writeImage(path, image, nm::PixelFormat::Float32);
+    const nm::Image back = nm::readImage(path);
+    ASSERT_EQ(back.pixels.size(), image.pixels.size());
+    for (std::size_t i = 0; i < image.pixels.size(); ++i) ASSERT_EQ(back.pixels[i], image.pixels[i]) << i;
+
+    std::ifstream in(path, std::ios::binary);
+    const std::vector<unsigned char> whole((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto cut = nm::test::scratchDir() / "cut.exr";
+    for (std::size_t size = 4; size < whole.size(); size += 7) {
+        writeBytes(cut, std::vector<unsigned char>(whole.begin(), whole.begin() + static_cast<std::ptrdiff_t>(size)));
+        EXPECT_THROW(nm::readImage(cut), nm::Error) << "truncated to " << size << " of " << whole.size() << " bytes";
+    }
+}
