@@ -102,7 +102,7 @@ void trace16(RTCScene scene, const BareRays& rays, float sign, const std::vector
     t.assign(n, INFINITY);
     prim.assign(n, 0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, (n + 15) / 16, 64), [&](const tbb::blocked_range<std::size_t>& r) {
-    nm::bake::enableFlushToZero();
+    const nm::bake::FlushToZeroScope flushToZero;
     RTCIntersectContext ctx = context;
     RTCRayHit16 p;
     alignas(64) int valid[16];
@@ -141,7 +141,7 @@ void bareEmbree(benchmark::State& state, const char* low, const char* high, int 
         state.SkipWithError("shared data not present");
         return;
     }
-    nm::bake::enableFlushToZero();
+    const nm::bake::FlushToZeroScope flushToZero;
     const nm::bake::RayScene scene(m.high);
     const BareRays rays = normalRays(m.low, size);
     std::vector<float> tf, tb;
@@ -192,7 +192,7 @@ void bareEmbree(benchmark::State& state, const char* low, const char* high, int 
             context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
             const std::size_t per = static_cast<std::size_t>(occlusionRays), texels = work.size() / per;
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, texels, 64), [&](const tbb::blocked_range<std::size_t>& r) {
-                nm::bake::enableFlushToZero();
+                const nm::bake::FlushToZeroScope flushToZero;
                 RTCIntersectContext ctx = context;
                 if (!packets) {
                     // The same batching as the baker: one texel's rays per stream call.

@@ -157,7 +157,7 @@ public:
     }
 
     void bakeTile(int tx0, int ty0, int tx1, int ty1, Stats& stats) {
-        enableFlushToZero();
+        const FlushToZeroScope flushToZero;
         const std::size_t s = pattern_.size();
         texels_.clear();
         for (int y = ty0; y < ty1; ++y)

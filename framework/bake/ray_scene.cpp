@@ -14,10 +14,12 @@
 
 namespace nm::bake {
 
-void enableFlushToZero() {
+FlushToZeroScope::FlushToZeroScope() : savedControl_(_mm_getcsr()) {
     _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
     _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
 }
+
+FlushToZeroScope::~FlushToZeroScope() { _mm_setcsr(savedControl_); }
 
 namespace {
 

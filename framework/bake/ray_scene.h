@@ -13,8 +13,19 @@ struct RTCSceneTy;
 
 namespace nm::bake {
 
-// Flush-to-zero and denormals-are-zero for the calling thread (Embree asks for it on every tracing thread).
-void enableFlushToZero();
+// Flush-to-zero and denormals-are-zero on the calling thread while it lives (Embree asks for it on every
+// tracing thread). The previous mode comes back afterwards: the caller's own thread often runs bake tiles
+// too, and must not keep denormal flushing (it broke unit-length frames of tiny triangles after a bake).
+class FlushToZeroScope {
+public:
+    FlushToZeroScope();
+    ~FlushToZeroScope();
+    FlushToZeroScope(const FlushToZeroScope&) = delete;
+    FlushToZeroScope& operator=(const FlushToZeroScope&) = delete;
+
+private:
+    unsigned savedControl_;
+};
 
 class RayScene {
 public:

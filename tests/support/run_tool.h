@@ -1,16 +1,32 @@
 #pragma once
-// Runs build/bin/nmkit as a program, as a user would, and captures its exit status and stderr.
+// Runs the project's programs as a user would, and captures the exit status and the output.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace nm::test {
 
 struct CliResult {
     int status;  // exit code, -1 when the process did not exit normally
+    std::string stdoutText;
     std::string stderrText;
+    std::string output() const { return stdoutText + stderrText; }
 };
 
-// `args` are passed through the shell as written; stderr goes to a file in `dir`.
-CliResult runNmkit(const std::string& args, const std::filesystem::path& dir);
+// Runs `commandLine` through the shell; stdout and stderr go to files in `dir`.
+CliResult runCommand(const std::string& commandLine, const std::filesystem::path& dir);
+
+// build/bin/PROGRAM with `args` passed through the shell as written.
+CliResult runProgram(const std::string& program, const std::string& args, const std::filesystem::path& dir);
+inline CliResult runNmkit(const std::string& args, const std::filesystem::path& dir) { return runProgram("nmkit", args, dir); }
+
+// A path in single quotes for a shell command line.
+std::string quote(const std::filesystem::path& path);
+
+std::string readText(const std::filesystem::path& path);
+std::vector<char> readBytes(const std::filesystem::path& path);
+
+// Whether the window tests can run: xvfb-run and xdotool are installed.
+bool haveXvfb();
 
 }  // namespace nm::test

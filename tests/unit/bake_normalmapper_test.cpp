@@ -2,26 +2,19 @@
 // and clean failures.
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <fstream>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "io/image.h"
+#include "support/run_tool.h"
 #include "support/test_data.h"
 
 namespace {
 
-int runNormalMapper(const std::string& arguments, const std::filesystem::path& log) {
-    const std::string command = std::string(NMKIT_BIN_DIR) + "/normalmapper " + arguments + " > " + log.string() + " 2>&1";
-    const int status = std::system(command.c_str());
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-std::string readText(const std::filesystem::path& p) {
-    std::ifstream in(p);
-    return {std::istreambuf_iterator<char>(in), {}};
+nm::test::CliResult runNormalMapper(const std::string& arguments, const std::filesystem::path& dir) {
+    return nm::test::runProgram("normalmapper", arguments, dir);
 }
 
 std::string ati(const char* name) { return nm::test::sharedData(std::string("ati/") + name).string(); }
@@ -35,7 +28,8 @@ TEST(NormalMapper, AddedBumpMatchesAtiOutput) {
     const auto out = dir / "out.tga";
     const std::string args = ati("AddedBumpL.nmf") + " " + ati("AddedBumpH.nmf") + " 1024 1024 " + ati("AddedBump.tga") +
                              " 1 " + out.string();
-    ASSERT_EQ(runNormalMapper(args, dir / "log.txt"), 0) << readText(dir / "log.txt");
+    const auto run = runNormalMapper(args, dir);
+    ASSERT_EQ(run.status, 0) << run.output();
     const nm::Image ours = nm::readImage(out), reference = nm::readImage(ati("AddedBumpOutput.tga"));
     ASSERT_EQ(ours.width, reference.width);
     ASSERT_EQ(ours.height, reference.height);
@@ -69,7 +63,8 @@ TEST(NormalMapper, OcclusionGoesIntoAlphaAndWorldSpaceIsFlatUp) {
     const auto out = dir / "ao.tga";
     // The low-res plane onto itself: every normal is +Y in world space and nothing occludes.
     const std::string args = "-wrq " + ati("AddedBumpL.nmf") + " " + ati("AddedBumpL.nmf") + " 64 64 " + out.string();
-    ASSERT_EQ(runNormalMapper(args, dir / "log.txt"), 0) << readText(dir / "log.txt");
+    const auto run = runNormalMapper(args, dir);
+    ASSERT_EQ(run.status, 0) << run.output();
     const nm::Image image = nm::readImage(out);
     ASSERT_EQ(image.channels, 4);
     for (int y = 0; y < 64; ++y)
@@ -85,8 +80,8 @@ TEST(NormalMapper, MipChainsGoDownToOnePixel) {
     const auto dir = nm::test::scratchDir();
     const std::string meshes = ati("AddedBumpL.nmf") + " " + ati("AddedBumpH.nmf");
     for (const char* flags : {"-Mq", "-mq"}) {
-        ASSERT_EQ(runNormalMapper(std::string(flags) + " " + meshes + " 16 8 " + (dir / "n.tga").string(), dir / "log.txt"), 0)
-            << readText(dir / "log.txt");
+        const auto run = runNormalMapper(std::string(flags) + " " + meshes + " 16 8 " + (dir / "n.tga").string(), dir);
+        ASSERT_EQ(run.status, 0) << run.output();
         const nm::Image last = nm::readImage(dir / "n_mip4.tga");
         EXPECT_EQ(last.width, 1);
         EXPECT_EQ(last.height, 1);
@@ -105,8 +100,9 @@ TEST(NormalMapper, BadCommandLinesFailWithoutOutput) {
                                     "-j " + meshes + " 64 64 " + out.string(), meshes + " 64 sixty " + out.string(),
                                     ati("missing.nmf") + " " + ati("AddedBumpH.nmf") + " 64 64 " + out.string(),
                                     "-vq " + meshes + " 64 64 -3 " + out.string()}) {
-        EXPECT_EQ(runNormalMapper(args, dir / "log.txt"), 1) << args;
-        EXPECT_NE(readText(dir / "log.txt").find("error:"), std::string::npos) << readText(dir / "log.txt");
+        const auto run = runNormalMapper(args, dir);
+        EXPECT_EQ(run.status, 1) << args;
+        EXPECT_NE(run.stderrText.find("error:"), std::string::npos) << run.output();
         EXPECT_FALSE(std::filesystem::exists(out)) << args;
     }
 }

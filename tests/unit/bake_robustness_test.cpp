@@ -1,7 +1,7 @@
 // Determinism across thread counts, degenerate input, and clean failures of `nmkit bake`.
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
+#include <xmmintrin.h>
 #include <fstream>
 
 #include <gtest/gtest.h>
@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "io/image.h"
 #include "io/nmf.h"
+#include "support/run_tool.h"
 #include "support/test_data.h"
 
 namespace {
@@ -59,18 +60,23 @@ bool anyNaN(const nm::Image& image) {
     return false;
 }
 
-int runNmkit(const std::string& arguments, const std::filesystem::path& log) {
-    const std::string command = std::string(NMKIT_BIN_DIR) + "/nmkit bake " + arguments + " > " + log.string() + " 2>&1";
-    const int status = std::system(command.c_str());
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-std::string readText(const std::filesystem::path& p) {
-    std::ifstream in(p);
-    return {std::istreambuf_iterator<char>(in), {}};
+nm::test::CliResult runBake(const std::string& arguments, const std::filesystem::path& dir) {
+    return nm::test::runNmkit("bake " + arguments, dir);
 }
 
 }  // namespace
+
+// The baker flushes denormals on the threads that trace, the caller's included; afterwards the
+// caller's floating-point mode must be its own again (tangent frames of tiny triangles need denormals).
+TEST(BakeDeterminism, TheCallersFloatingPointModeSurvivesABake) {
+    constexpr unsigned kFlushBits = 0x8040;  // MXCSR flush-to-zero and denormals-are-zero
+    const unsigned before = _mm_getcsr() & kFlushBits;
+    bakeWithThreads(1);
+    EXPECT_EQ(_mm_getcsr() & kFlushBits, before);
+    const float tiny = 1e-40f;  // a denormal: zero when flushed
+    volatile float half = tiny * 0.5f;
+    EXPECT_GT(half, 0.0f);
+}
 
 TEST(BakeDeterminism, OneAndManyThreadsGiveIdenticalBytes) {
     const nm::bake::Maps one = bakeWithThreads(1);
@@ -248,9 +254,9 @@ TEST(BakeCli, BadInputsFailCleanlyWithoutOutput) {
          "o.png"},
     };
     for (const Case& c : cases) {
-        const int rc = runNmkit(c.args, dir / "log.txt");
-        const std::string log = readText(dir / "log.txt");
-        EXPECT_EQ(rc, 1) << c.args << "\n" << log;
+        const auto run = runBake(c.args, dir);
+        const std::string log = run.output();
+        EXPECT_EQ(run.status, 1) << c.args << "\n" << log;
         EXPECT_NE(log.find("error:"), std::string::npos) << log;
         EXPECT_NE(log.find(c.expect), std::string::npos) << log;
         EXPECT_FALSE(std::filesystem::exists(out)) << c.args;
@@ -269,8 +275,9 @@ TEST(BakeCli, WritesEveryMapKind) {
                              (dir / "n.png").string() + " --size 32 --space object --occlusion 16 --occlusion-out " +
                              (dir / "ao.png").string() + " --bent 16 --bent-out " + (dir / "bent.png").string() +
                              " --displacement-out " + (dir / "disp.exr").string() + " --samples 5 --json --16bit";
-    ASSERT_EQ(runNmkit(args, dir / "log.txt"), 0) << readText(dir / "log.txt");
-    EXPECT_NE(readText(dir / "log.txt").find("\"misses\": 0"), std::string::npos) << readText(dir / "log.txt");
+    const auto run = runBake(args, dir);
+    ASSERT_EQ(run.status, 0) << run.output();
+    EXPECT_NE(run.output().find("\"misses\": 0"), std::string::npos) << run.output();
     for (const char* f : {"n.png", "ao.png", "bent.png", "disp.exr"}) EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
 }
 
@@ -280,9 +287,10 @@ TEST(BakeCli, MikkTSpaceFramesOnAPlaneMatchNmkitFrames) {
     nm::writeNmf(dir / "low.nmf", nm::test::flatPlane(0, 0, 1, 1));
     nm::writeNmf(dir / "high.nmf", bumpyHigh());
     const std::string common = (dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " --size 32 -o ";
-    ASSERT_EQ(runNmkit(common + (dir / "a.png").string(), dir / "log.txt"), 0) << readText(dir / "log.txt");
-    ASSERT_EQ(runNmkit(common + (dir / "b.png").string() + " --tangents mikktspace", dir / "log.txt"), 0)
-        << readText(dir / "log.txt");
+    for (const std::string& args : {common + (dir / "a.png").string(), common + (dir / "b.png").string() + " --tangents mikktspace"}) {
+        const auto run = runBake(args, dir);
+        ASSERT_EQ(run.status, 0) << run.output();
+    }
     const nm::Image a = nm::readImage(dir / "a.png"), b = nm::readImage(dir / "b.png");
     EXPECT_EQ(a.pixels, b.pixels);
     float spread = 0.0f;  // the bumps must show, or the comparison proves nothing

@@ -1,4 +1,3 @@
-#include <cstdlib>
 #include <map>
 #include <set>
 
@@ -7,6 +6,7 @@
 #include "core/error.h"
 #include "geometry/simplify.h"
 #include "io/mesh_io.h"
+#include "support/run_tool.h"
 #include "support/test_data.h"
 #include "support/procedural.h"
 
@@ -87,15 +87,16 @@ TEST(Simplify, RejectsEmptyTargets) {
 TEST(Simplify, CommandWritesTheReducedMesh) {
     auto dir = nm::test::scratchDir();
     nm::writeMesh(dir / "high.ply", nm::test::uvSphere(64, 32, false));
-    const std::string command = std::string(NMKIT_BIN_DIR) + "/nmkit simplify " + (dir / "high.ply").string() +
-                                " -o " + (dir / "low.ply").string() + " --triangles 300 > " +
-                                (dir / "log.txt").string();
-    ASSERT_EQ(std::system(command.c_str()), 0);
+    const auto run = nm::test::runNmkit(
+        "simplify " + nm::test::quote(dir / "high.ply") + " -o " + nm::test::quote(dir / "low.ply") + " --triangles 300", dir);
+    ASSERT_EQ(run.status, 0) << run.output();
     nm::Mesh low = nm::readMesh(dir / "low.ply");
     EXPECT_LE(low.triangleCount(), 300u);
     EXPECT_GE(low.triangleCount(), 280u);
     EXPECT_TRUE(low.hasNormals());
-    const std::string both = std::string(NMKIT_BIN_DIR) + "/nmkit simplify " + (dir / "high.ply").string() +
-                             " -o " + (dir / "x.ply").string() + " --triangles 300 --ratio 0.5 2> /dev/null";
-    EXPECT_NE(std::system(both.c_str()), 0) << "--triangles and --ratio together are refused";
+    const auto both = nm::test::runNmkit("simplify " + nm::test::quote(dir / "high.ply") + " -o " +
+                                             nm::test::quote(dir / "x.ply") + " --triangles 300 --ratio 0.5",
+                                         dir);
+    EXPECT_NE(both.status, 0) << "--triangles and --ratio together are refused";
+    EXPECT_NE(both.stderrText.find("error:"), std::string::npos) << both.output();
 }

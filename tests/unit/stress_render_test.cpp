@@ -2,8 +2,6 @@
 // the same sphere at scale 1e-6, 1e6 and a million units from the origin must be framed the same and
 // lit, not lost off screen, clipped away or drawn black.
 #include <cmath>
-#include <cstdlib>
-#include <sys/wait.h>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -11,6 +9,7 @@
 #include "io/image.h"
 #include "io/obj.h"
 #include "render/renderer.h"
+#include "support/run_tool.h"
 #include "support/test_data.h"
 
 namespace {
@@ -47,10 +46,9 @@ Picture renderThroughCli(const nm::Mesh& mesh, const std::string& name) {
     const auto dir = nm::test::scratchDir();
     const auto obj = dir / (name + ".obj"), png = dir / (name + ".png");
     nm::writeObj(obj, mesh);
-    const std::string command = fmt::format("'{}/nmkit' render '{}' --size {}x{} -o '{}' > /dev/null 2>&1",
-                                            NMKIT_BIN_DIR, obj.string(), kWidth, kHeight, png.string());
-    const int status = std::system(command.c_str());
-    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << command;
+    const auto run = nm::test::runNmkit(
+        fmt::format("render {} --size {}x{} -o {}", nm::test::quote(obj), kWidth, kHeight, nm::test::quote(png)), dir);
+    EXPECT_EQ(run.status, 0) << run.output();
     Picture p;
     if (!std::filesystem::exists(png)) return p;
     p.image = nm::readImage(png);

@@ -1,5 +1,4 @@
 #include <cmath>
-#include <cstdlib>
 
 #include <gtest/gtest.h>
 
@@ -7,6 +6,7 @@
 #include "geometry/uv_atlas.h"
 #include "io/mesh_io.h"
 #include "support/procedural.h"
+#include "support/run_tool.h"
 #include "support/test_data.h"
 
 namespace {
@@ -188,10 +188,10 @@ TEST(UvAtlas, RejectsBadOptions) {
 TEST(UvAtlas, CommandWritesAMeshWithUvs) {
     auto dir = nm::test::scratchDir();
     nm::writeMesh(dir / "sphere.ply", nm::test::uvSphere(24, 12, false));
-    const std::string command = std::string(NMKIT_BIN_DIR) + "/nmkit unwrap " + (dir / "sphere.ply").string() +
-                                " -o " + (dir / "sphere.obj").string() + " --size 128 --padding 2 > " +
-                                (dir / "log.txt").string();
-    ASSERT_EQ(std::system(command.c_str()), 0);
+    const auto run = nm::test::runNmkit("unwrap " + nm::test::quote(dir / "sphere.ply") + " -o " +
+                                            nm::test::quote(dir / "sphere.obj") + " --size 128 --padding 2",
+                                        dir);
+    ASSERT_EQ(run.status, 0) << run.output();
     nm::Mesh out = nm::readMesh(dir / "sphere.obj");
     EXPECT_TRUE(out.hasUvs());
     EXPECT_EQ(out.triangleCount(), 24u * 12u * 2u - 2u * 24u);
