@@ -94,10 +94,24 @@ std::optional<SceneData> bakedBunny(const std::filesystem::path& sharedDataDir, 
     return scene;
 }
 
-SceneData bunnyOrDefaultScene(const std::filesystem::path& sharedDataDir) {
-    if (auto bunny = bakedBunny(sharedDataDir, {.objectSpace = true})) return std::move(*bunny);
+SceneData bunnyOrDefaultScene(const std::filesystem::path& sharedDataDir, const BunnyMaps& maps) {
+    if (auto bunny = bakedBunny(sharedDataDir, maps)) return std::move(*bunny);
     std::printf("demo: showing the built-in procedural scene instead\n");
     return SceneData::from(render::defaultScene());
+}
+
+int runSplitDemo(int argc, char** argv, const SplitDemo& demo) {
+    ViewerOptions options;
+    options.title = demo.title;
+    options.split = true;
+    options.splitLeft = demo.left;
+    options.splitRight = demo.right;
+    options.effect = demo.right;
+    options.startZoom = demo.startZoom;
+    return runViewerMain(argc, argv, demo.summary, options, [&demo] {
+        if (demo.bunny) return bunnyOrDefaultScene(demo.sharedDataDir, *demo.bunny);
+        return SceneData::from(render::defaultScene());
+    });
 }
 
 }  // namespace nm::app

@@ -33,8 +33,21 @@ struct BunnyMaps {
 // nullopt when the data or the baker is missing.
 std::optional<SceneData> bakedBunny(const std::filesystem::path& sharedDataDir, const BunnyMaps& maps);
 
-// The low-poly Stanford bunny (bunny-low-4800.obj from sharedDataDir/models) with its object-space
-// normal map baked from the full bunny; the default procedural scene when either is unavailable.
-SceneData bunnyOrDefaultScene(const std::filesystem::path& sharedDataDir);
+// The low-poly Stanford bunny (bunny-low-4800.obj from sharedDataDir/models) with the maps asked for,
+// baked from the full bunny; the default procedural scene when either is unavailable.
+SceneData bunnyOrDefaultScene(const std::filesystem::path& sharedDataDir, const BunnyMaps& maps = {.objectSpace = true});
+
+// One tutorial demo: a split screen of two effects, starting on the right-hand one.
+struct SplitDemo {
+    std::string title;
+    std::string summary;                // the --help line
+    std::string left = "gouraud";
+    std::string right = "";             // empty: the scene's best normal-mapped effect
+    std::optional<BunnyMaps> bunny = std::nullopt;  // the baked bunny with these maps; the built-in scene without
+    float startZoom = 1.0f;
+    std::filesystem::path sharedDataDir = {};  // where the bunny comes from
+};
+// Parses the viewer options (the demo's settings are their defaults) and runs the viewer.
+int runSplitDemo(int argc, char** argv, const SplitDemo& demo);
 
 }  // namespace nm::app
