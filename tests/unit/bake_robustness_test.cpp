@@ -60,6 +60,15 @@ bool anyNaN(const nm::Image& image) {
     return false;
 }
 
+// Two planes over the low plane's square: 0.1 below it with normals tilted to +x, 0.3 above it tilted to +y.
+nm::Mesh surfacesBelowAndAbove() {
+    nm::Mesh high = nm::test::gridMesh(1, 1, -1, -1, 2, 2, [](float, float) { return -0.1f; },
+                                       [](float, float) { return glm::normalize(glm::vec3(1, 0, 1)); });
+    nm::test::appendMesh(high, nm::test::gridMesh(1, 1, -1, -1, 2, 2, [](float, float) { return 0.3f; },
+                                                  [](float, float) { return glm::normalize(glm::vec3(0, 1, 1)); }));
+    return high;
+}
+
 nm::test::CliResult runBake(const std::string& arguments, const std::filesystem::path& dir) {
     return nm::test::runNmkit("bake " + arguments, dir);
 }
@@ -165,12 +174,8 @@ TEST(BakeRobustness, MissesFallBackToTheLowPolyNormalAndAreCounted) {
 }
 
 TEST(BakeRobustness, MaxDistanceAndFrontOnlyChooseHits) {
-    // Surfaces 0.1 below and 0.3 above the low plane.
     const nm::Mesh low = nm::test::flatPlane(0, 0, 1, 1);
-    nm::Mesh high = nm::test::gridMesh(1, 1, -1, -1, 2, 2, [](float, float) { return -0.1f; },
-                                       [](float, float) { return glm::normalize(glm::vec3(1, 0, 1)); });
-    nm::test::appendMesh(high, nm::test::gridMesh(1, 1, -1, -1, 2, 2, [](float, float) { return 0.3f; },
-                                                  [](float, float) { return glm::normalize(glm::vec3(0, 1, 1)); }));
+    const nm::Mesh high = surfacesBelowAndAbove();
     nm::bake::Settings s;
     s.width = s.height = 4;
     s.space = nm::bake::Space::Object;
@@ -206,10 +211,7 @@ TEST(BakeRobustness, MaxDistanceAndFrontOnlyChooseHits) {
 
 TEST(BakeRobustness, CageRaysStartOnTheCageAndGoThroughTheSurface) {
     const nm::Mesh low = nm::test::flatPlane(0, 0, 1, 1);
-    nm::Mesh high = nm::test::gridMesh(1, 1, -1, -1, 2, 2, [](float, float) { return -0.1f; },
-                                       [](float, float) { return glm::normalize(glm::vec3(1, 0, 1)); });
-    nm::test::appendMesh(high, nm::test::gridMesh(1, 1, -1, -1, 2, 2, [](float, float) { return 0.3f; },
-                                                  [](float, float) { return glm::normalize(glm::vec3(0, 1, 1)); }));
+    const nm::Mesh high = surfacesBelowAndAbove();
     nm::bake::Settings s;
     s.width = s.height = 4;
     s.space = nm::bake::Space::Object;
