@@ -182,7 +182,7 @@ public:
 
 private:
     void bakeListed(Stats& stats) {
-        enableFlushToZero();
+        const FlushToZeroScope flushToZero;
         const std::size_t s = pattern_.size();
         if (texels_.empty()) return;
 

@@ -262,7 +262,7 @@ ErrorProbe probeLowPoly(const Mesh& high, const Mesh& low, const AssetErrorOptio
         return false;
     };
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
-        enableFlushToZero();
+        const FlushToZeroScope flushToZero;
         for (std::size_t p = r.begin(); p != r.end(); ++p) {
             RayScene::Hit front, back;
             const bool f = nearestFacing(points[p], normals[p], normals[p], maxOffset, &front);

@@ -6,8 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 #include <map>
 #include <memory>
 
@@ -290,11 +288,9 @@ TEST(Calibrate, BakeCommandReportsItsChoice) {
     ASSERT_NE(chose, std::string::npos) << r.stderrText;
     EXPECT_NE(r.stderrText.find("under 1.5 deg", chose), std::string::npos) << r.stderrText;
 
-    const std::string command = std::string(NMKIT_BIN_DIR) + "/nmkit " + args + " --json > " + (dir / "out.json").string();
-    ASSERT_EQ(std::system(command.c_str()), 0);
-    std::stringstream text;
-    text << std::ifstream(dir / "out.json").rdbuf();
-    const std::string json = text.str();
+    const nm::test::CliResult j = nm::test::runNmkit(args + " --json", dir);
+    ASSERT_EQ(j.status, 0) << j.stderrText;
+    const std::string& json = j.stdoutText;
     EXPECT_NE(json.find("\"calibration\": {\"reached\": true"), std::string::npos) << json;
     EXPECT_NE(json.find("\"why\": \"chose 1000 triangles"), std::string::npos) << json;
 }
@@ -308,14 +304,11 @@ namespace {
 TEST(Calibrate, PipelineCommandChoosesTheMapSize) {
     const auto dir = nm::test::scratchDir();
     nm::writeMesh(dir / "high.obj", high());
-    const std::string command = std::string(NMKIT_BIN_DIR) + "/nmkit pipeline " + (dir / "high.obj").string() +
-                                " --triangles 2000 --calibration-points 1024 --target-error 0.4 --json -o " +
-                                (dir / "a.gltf").string() + " > " + (dir / "out.json").string() + " 2> " +
-                                (dir / "err.txt").string();
-    ASSERT_EQ(std::system(command.c_str()), 0);
-    std::stringstream text;
-    text << std::ifstream(dir / "out.json").rdbuf();
-    const std::string json = text.str();
+    const nm::test::CliResult r = nm::test::runNmkit("pipeline " + (dir / "high.obj").string() +
+                                                         " --triangles 2000 --calibration-points 1024 --target-error 0.4 --json -o " +
+                                                         (dir / "a.gltf").string(), dir);
+    ASSERT_EQ(r.status, 0) << r.stderrText;
+    const std::string& json = r.stdoutText;
     EXPECT_EQ(json.rfind("{\"stages\": {\"read\": ", 0), 0u) << json;
     EXPECT_NE(json.find("\"calibrate\": "), std::string::npos) << json;
     EXPECT_NE(json.find("\"reached\": true, \"chosen\": {\"triangles\": "), std::string::npos) << json;
