@@ -327,7 +327,16 @@ Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, con
     const std::vector<std::size_t> budgets = options.triangles.empty() ? std::vector<std::size_t>{0} : options.triangles;
     std::map<std::pair<std::size_t, int>, std::shared_ptr<const Mesh>> lows;
     std::map<const Mesh*, ErrorProbe> probes;
-    std::map<std::pair<const Mesh*, int>, SizedLayout> layouts;
+    // One layout at a time: a 2048^2 raster is 80 MB, and a candidate's sample counts come one after another.
+    std::pair<const Mesh*, int> layoutKey{nullptr, 0};
+    SizedLayout layout;
+    auto layoutOf = [&](const Mesh& low, const ErrorProbe& probe, int size) -> const SizedLayout& {
+        if (layoutKey != std::make_pair(&low, size)) {
+            layout = layoutFor(low, probe, size, settings.conservative);
+            layoutKey = {&low, size};
+        }
+        return layout;
+    };
     auto lowFor = [&](std::size_t budget, int size) {
         auto& slot = lows[{budget, size}];
         if (!slot) {
@@ -376,9 +385,7 @@ Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, con
         const std::shared_ptr<const Mesh> low = lowFor(p.budget, c.size);
         auto probe = probes.find(low.get());
         if (probe == probes.end()) probe = probes.emplace(low.get(), probeLowPoly(high.mesh(), *low, options.error)).first;
-        auto layout = layouts.find({low.get(), c.size});
-        if (layout == layouts.end())
-            layout = layouts.emplace(std::make_pair(low.get(), c.size), layoutFor(*low, probe->second, c.size, settings.conservative)).first;
+        const SizedLayout& sized = layoutOf(*low, probe->second, c.size);
         Settings s = settings;
         s.width = s.height = c.size;
         s.samples = c.samples;
@@ -386,10 +393,10 @@ Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, con
         s.occlusionRays = s.bentRays = 0;
         s.displacement = false;
         s.progress = nullptr;
-        const Maps maps = bakeTexels(*low, high, s, layout->second.raster, layout->second.texels);
+        const Maps maps = bakeTexels(*low, high, s, sized.raster, sized.texels);
         c.error = measureWith(*low, probe->second, c.size, c.size, s.space, options.error.quantisationLevels,
-                              [&](glm::ivec2 t, glm::vec3& out) { return sparseFetch(layout->second, maps, s.dilate, t, out); });
-        c.bakeRays = layout->second.coveredTexels * static_cast<std::uint64_t>(c.samples) * 2;
+                              [&](glm::ivec2 t, glm::vec3& out) { return sparseFetch(sized, maps, s.dilate, t, out); });
+        c.bakeRays = sized.coveredTexels * static_cast<std::uint64_t>(c.samples) * 2;
         c.seconds = seconds(t0);
         result.candidates.push_back(c);
         result.report += fmt::format("  {:<40} mean {:6.3f} deg (upper {:6.3f}, p95 {:6.2f}, gaps {:4.1f}%)  GPU {:>9}  bake {:>6.1f} M rays  {:5.0f} ms\n",
@@ -424,15 +431,15 @@ Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, con
         // The chosen layout's texels under the first probe points: occlusion and bent normals are per texel,
         // so these equal the full bake's; each count against a reference of many more rays.
         const Mesh& low = *result.chosenLow;
-        const SizedLayout& layout = layouts.at({result.chosenLow.get(), c.size});
         const ErrorProbe& probe = probes.at(result.chosenLow.get());
+        const SizedLayout& chosenLayout = layoutOf(low, probe, c.size);
         std::vector<glm::ivec2> texels;
         std::unordered_map<std::uint64_t, bool> seen;
         for (std::size_t p = 0; p < probe.truth.size() && static_cast<int>(texels.size()) < options.rayTexels; ++p) {
             if (probe.lowTriangle[p] < 0) continue;
             const Taps taps = tapsAt(low, probe.lowTriangle[p], probe.lowBarycentrics[p], c.size, c.size);
             const glm::ivec2 t = taps.texel[0];
-            if (layout.raster.at(t.x, t.y).triangle >= 0 && seen.emplace(key(t), true).second) texels.push_back(t);
+            if (chosenLayout.raster.at(t.x, t.y).triangle >= 0 && seen.emplace(key(t), true).second) texels.push_back(t);
         }
         auto bakeWith = [&](int rays) {
             Settings s = settings;
@@ -443,7 +450,7 @@ Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, con
             s.bentRays = settings.bentRays > 0 ? rays : 0;
             s.displacement = false;
             s.progress = nullptr;
-            return bakeTexels(low, high, s, layout.raster, texels);
+            return bakeTexels(low, high, s, chosenLayout.raster, texels);
         };
         const Maps reference = bakeWith(options.referenceRays);
         result.chosenRays = options.rays.back();
@@ -453,7 +460,7 @@ Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, con
             const Maps maps = bakeWith(rays);
             RayCandidate r;
             r.rays = rays;
-            r.bakeRays = layout.coveredTexels * static_cast<std::uint64_t>(rays);  // one shared hemisphere pass a texel
+            r.bakeRays = chosenLayout.coveredTexels * static_cast<std::uint64_t>(rays);  // one shared hemisphere pass a texel
             double se = 0.0, angle = 0.0;
             std::size_t n = 0;
             for (std::size_t i = 0; i < texels.size(); ++i) {
