@@ -72,12 +72,21 @@ void main() {
 #endif
 
 #ifdef PER_PIXEL_TBN
+  #ifdef MIKKTSPACE
+    // MikkTSpace's reference decode: the interpolated normal and tangent exactly as interpolated (not
+    // renormalised), the bitangent rebuilt from them per pixel, only the result normalised. The
+    // baker's MikkTSpace mode solves this very basis, so the map decodes to the high-poly normal.
+    vec3 normal = vNormal;
+    vec3 tangent = vTangent.xyz;
+  #else
     // The interpolated frame, renormalised per pixel; the bitangent rebuilt from the handedness sign.
     vec3 normal = normalize(vNormal);
     vec3 tangent = normalize(vTangent.xyz);
+  #endif
     vec3 bitangent = (vTangent.w < 0.0 ? -1.0 : 1.0) * cross(normal, tangent);
     mat3 tbn = mat3(tangent, bitangent, normal);
-    vec3 shadingNormal = normalize(tbn * n);
+    vec3 mapped = tbn * n;
+    vec3 shadingNormal = dot(mapped, mapped) > 1e-20 ? normalize(mapped) : normalize(vNormal);
     vec3 toLight = uLightDirObject;
     vec3 toEye = normalize(vToEye);
 #else

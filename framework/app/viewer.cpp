@@ -108,6 +108,7 @@ SceneData SceneData::from(render::Scene scene) {
     for (const auto& [role, image] : maps)
         if (*image) d.maps[role] = std::move(**image);
     d.environment = std::move(scene.environment);
+    d.tangents = scene.tangents;
     d.yawDeg = scene.defaultYawDeg;
     d.pitchDeg = scene.defaultPitchDeg;
     return d;
@@ -150,6 +151,7 @@ SceneData loadScene(const std::string& meshPath, const std::vector<std::string>&
     SceneData scene;
     scene.name = meshPath;
     scene.mesh = readMesh(meshPath);
+    scene.tangents = conventionForFile(meshPath);
     if (!scene.mesh.hasNormals()) computeSmoothNormals(scene.mesh);  // per-vertex lighting needs them
     for (const auto& m : maps) {
         auto [role, path] = parseMapArgument(m);
@@ -171,6 +173,13 @@ void addViewerOptions(ArgParser& p, ViewerOptions& o) {
         })
         .option("--screenshot", "OUT", "write the last frame of a scripted run (else the first) to an image",
                 [&](const std::string& v) { o.screenshot = v; })
+        .option("--tangents", "auto|nmkit|mikktspace",
+                "tangent convention of the mesh (frames computed in it when it has none); mikktspace decodes\n"
+                "tangent-space maps exactly as MikkTSpace does; auto (default): mikktspace for glTF, else nmkit",
+                [&](const std::string& v) {
+                    parseTangentConvention("--tangents", v, true);
+                    o.tangents = v;
+                })
         .flag("--offscreen", "render offscreen (OSMesa, no window, no input); implies --frames 1", &o.offscreen)
         .flag("--split", "start in split screen (gouraud left, normal mapped right)", &o.split)
         .flag("--tight", "frame the first view tightly, exactly like nmkit render", &o.tight);
@@ -319,7 +328,7 @@ struct Viewer::Impl {
         for (auto a : description(name).attributesFor(variant))
             if ((a == render::Attribute::Tangent || a == render::Attribute::Binormal) && !scene.mesh.hasTangentFrames() &&
                 scene.mesh.hasUvs()) {
-                computeTangentFrames(scene.mesh);
+                computeTangents(scene.mesh, scene.tangents);
                 setMesh();
                 say(fmt::format("tangent frames computed ({} vertices)", scene.mesh.vertexCount()));
             }
@@ -393,7 +402,8 @@ struct Viewer::Impl {
     // As render::Scene::defaultEffect(): object space with an object-space map, else tangent space
     // with a tangent-space map, else Gouraud.
     std::string bestEffect() const {
-        for (const char* name : {"object-space", "tangent-space"})
+        const bool mikk = scene.tangents == TangentConvention::MikkTSpace;  // its decode is per pixel
+        for (const char* name : {"object-space", mikk ? "tangent-space-pixel" : "tangent-space"})
             if (missingFor(name).empty()) return name;
         return "gouraud";
     }
@@ -452,7 +462,7 @@ struct Viewer::Impl {
                 tangents = !tangents;
                 if (tangents && !scene.mesh.hasTangentFrames()) {
                     if (scene.mesh.hasUvs()) {
-                        computeTangentFrames(scene.mesh);
+                        computeTangents(scene.mesh, scene.tangents);
                         setMesh();
                     } else {
                         say(fmt::format("{}: the mesh has no uvs, so no tangent frames; tangents off", prefix));
@@ -553,6 +563,7 @@ struct Viewer::Impl {
                     SceneData loaded = loadScene(text, {});
                     loaded.maps = std::move(scene.maps);
                     scene = std::move(loaded);
+                    renderer->setTangentConvention(scene.tangents);
                     setMesh();
                     frameView();
                     say(fmt::format("drop: mesh {} loaded ({} triangles)", text, scene.mesh.triangleCount()));
@@ -636,6 +647,10 @@ Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<
     r.stage("start+scene");
     r.scene = std::move(scene);
     r.options = std::move(options);
+    bool tangentsAuto = false;
+    const TangentConvention asked = parseTangentConvention("--tangents", r.options.tangents, true, &tangentsAuto);
+    // Frames the mesh carries are taken to follow the asked convention; missing ones are made in it.
+    if (!tangentsAuto) r.scene.tangents = asked;
     if (r.options.offscreen && r.options.frames == 0) r.options.frames = 1;
     std::vector<int> scripted;
     {
@@ -659,6 +674,7 @@ Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<
     r.overlay = std::make_unique<Overlay>(*r.context);
     r.stage("overlay");
     r.renderer->setMesh(r.scene.mesh);
+    r.renderer->setTangentConvention(r.scene.tangents);
     for (const auto& [role, image] : r.scene.maps) r.renderer->setTexture(role, image);
     r.renderer->setEnvironment(r.scene.environment ? render::projectIrradiance(*r.scene.environment)
                                                    : render::proceduralSkyIrradiance());

@@ -15,6 +15,7 @@
 
 #include "core/args.h"
 #include "core/mesh.h"
+#include "geometry/tangent_convention.h"
 #include "io/image.h"
 #include "render/scene.h"
 
@@ -26,6 +27,8 @@ struct SceneData {
     Mesh mesh;
     std::map<std::string, Image> maps;
     std::optional<Image> environment;  // equirectangular radiance; the procedural sky when absent
+    // How mesh.tangents were (or are to be) made; MikkTSpace turns on the exact decode (MIKKTSPACE).
+    TangentConvention tangents = TangentConvention::Nmkit;
     float yawDeg = 50.0f;
     float pitchDeg = 20.0f;
 
@@ -38,6 +41,7 @@ struct ViewerOptions {
     std::string screenshot;    // written after the last frame of a scripted run (else the first)
     std::string keys;          // scripted keys, space separated ("2 s w", "esc", "f1", "left")
     std::string effect;        // starting effect (default: the scene's best)
+    std::string tangents = "auto";  // --tangents: auto (the scene's own), nmkit or mikktspace
     bool offscreen = false;    // OSMesa instead of a window: no input, implies --frames 1
     bool noVsync = false;      // present without waiting for vertical sync
     bool noOverlay = false;    // hide the text overlay
@@ -56,7 +60,7 @@ void addViewerOptions(ArgParser& parser, ViewerOptions& options);
 // -> occlusion-map, ...bent... -> bent-normal-map, ...detail... -> detail-map, ...tangent... or
 // ..._ts... -> tangent-normal-map, anything else -> normal-map (object space).
 std::pair<std::string, std::filesystem::path> parseMapArgument(const std::string& text);
-// Reads a mesh (smooth normals when it has none) and its maps.
+// Reads a mesh (smooth normals when it has none) and its maps; glTF meshes are MikkTSpace.
 SceneData loadScene(const std::string& meshPath, const std::vector<std::string>& maps);
 
 // The effect each number key chooses (1..9; empty name = unbound).

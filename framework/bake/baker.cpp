@@ -40,6 +40,8 @@ struct SurfaceSample {
     glm::vec3 position{0.0f}, normal{0.0f};
     glm::vec3 inwardOrigin{0.0f}, inwardDirection{0.0f};  // cage or extrusion rays
     glm::vec3 tangent{0.0f}, binormal{0.0f};
+    glm::vec3 frameNormal{0.0f};  // MikkTSpace: the unnormalised interpolated normal of the basis
+    float sign = 1.0f;            // MikkTSpace: the handedness (sign of the interpolated w)
     bool valid = false;
 };
 
@@ -189,7 +191,9 @@ public:
         else
             traceByRule(stats);
 
+        degenerateFrames_ = 0;
         for (std::size_t i = 0; i < texels_.size(); ++i) finishTexel(i, stats);
+        stats.degenerateFrames += degenerateFrames_;
     }
 
 private:
@@ -215,9 +219,23 @@ private:
             out.inwardDirection = -out.normal;
         }
         if (settings_.space == Space::Tangent) {
-            for (int k = 0; k < 3; ++k) {
-                out.tangent += b[k] * glm::vec3(low_.tangents[idx[k]]);
-                out.binormal += b[k] * low_.binormals[idx[k]];
+            if (settings_.tangents == TangentConvention::MikkTSpace) {
+                // As the MIKKTSPACE shader sees it: everything interpolated, nothing renormalised.
+                glm::vec3 rawNormal(0.0f);
+                float w = 0.0f;
+                for (int k = 0; k < 3; ++k) {
+                    out.tangent += b[k] * glm::vec3(low_.tangents[idx[k]]);
+                    rawNormal += b[k] * low_.normals[idx[k]];
+                    w += b[k] * low_.tangents[idx[k]].w;
+                }
+                out.sign = w < 0.0f ? -1.0f : 1.0f;
+                out.frameNormal = rawNormal;
+                out.binormal = out.sign * glm::cross(rawNormal, out.tangent);
+            } else {
+                for (int k = 0; k < 3; ++k) {
+                    out.tangent += b[k] * glm::vec3(low_.tangents[idx[k]]);
+                    out.binormal += b[k] * low_.binormals[idx[k]];
+                }
             }
         }
         return out;
@@ -382,19 +400,33 @@ private:
         return best;
     }
 
-    glm::vec3 toOutputSpace(const glm::vec3& v, const SurfaceSample& s) const {
+    // v in the sample's tangent basis [T B N] (not orthonormal in general): x with [T B N] x = v, so
+    // the decode normalize(x.x*T + x.y*B + x.z*N) gives v back; normalised, as the map stores unit
+    // vectors. MikkTSpace solves in double: its unnormalised basis can be badly conditioned.
+    glm::vec3 toOutputSpace(const glm::vec3& v, const SurfaceSample& s) {
         if (settings_.space == Space::Object) return v;
         const glm::vec3 fallback(0.0f, 0.0f, 1.0f);
-        const glm::mat3 frame(s.tangent, s.binormal, s.normal);
-        const float det = glm::determinant(frame);
-        const float scale = glm::length(s.tangent) * glm::length(s.binormal);
-        if (std::abs(det) > 1e-6f * scale && std::isfinite(det)) return safeNormalize(glm::inverse(frame) * v, fallback);
-        // A collapsed frame: rebuild an orthonormal one around the normal.
+        if (settings_.tangents == TangentConvention::MikkTSpace) {
+            const glm::dmat3 frame{glm::dvec3(s.tangent), glm::dvec3(s.binormal), glm::dvec3(s.frameNormal)};
+            const double det = glm::determinant(frame);
+            const double scale = glm::length(frame[0]) * glm::length(frame[1]) * glm::length(frame[2]);
+            if (std::abs(det) > 1e-6 * scale && std::isfinite(det))
+                return safeNormalize(glm::vec3(glm::inverse(frame) * glm::dvec3(v)), fallback);
+        } else {
+            const glm::mat3 frame(s.tangent, s.binormal, s.normal);
+            const float det = glm::determinant(frame);
+            const float scale = glm::length(s.tangent) * glm::length(s.binormal);
+            if (std::abs(det) > 1e-6f * scale && std::isfinite(det)) return safeNormalize(glm::inverse(frame) * v, fallback);
+        }
+        // A singular basis (tangent along the normal, or zero): an orthonormal one around the normal,
+        // with the basis' handedness.
+        ++degenerateFrames_;
         glm::vec3 t, b;
         orthonormalBasis(s.normal, t, b);
         t = safeNormalize(s.tangent - s.normal * glm::dot(s.normal, s.tangent), t);
         const glm::vec3 c = glm::cross(s.normal, t);
-        b = glm::dot(c, s.binormal) < 0.0f ? -c : c;
+        if (settings_.tangents == TangentConvention::MikkTSpace) b = s.sign * c;
+        else b = glm::dot(c, s.binormal) < 0.0f ? -c : c;
         return safeNormalize(glm::vec3(glm::dot(v, t), glm::dot(v, b), glm::dot(v, s.normal)), fallback);
     }
 
@@ -536,6 +568,7 @@ private:
     std::vector<RayQuery> queries_;
     std::vector<RayAnswer> answers_;
     std::vector<RTCRay> occlusionRays_;
+    std::uint64_t degenerateFrames_ = 0;
 };
 
 void addStats(Stats& into, const Stats& s) {
@@ -547,6 +580,7 @@ void addStats(Stats& into, const Stats& s) {
     into.escapedRays += s.escapedRays;
     into.coveredTexels += s.coveredTexels;
     into.degenerateTexels += s.degenerateTexels;
+    into.degenerateFrames += s.degenerateFrames;
 }
 
 void checkSettings(const Mesh& low, const Settings& s) {

@@ -11,6 +11,7 @@
 #include <glm/glm.hpp>
 
 #include "core/mesh.h"
+#include "geometry/tangent_convention.h"
 #include "io/image.h"
 
 namespace nm::bake {
@@ -29,6 +30,12 @@ struct Settings {
     int width = 512;
     int height = 512;
     Space space = Space::Tangent;
+    // Which decode the tangent-space map is made for (the low-poly frames should follow it).
+    // Nmkit: the inverse of the interpolated (tangent, binormal, unit normal) frame. MikkTSpace: exactly
+    // what the MIKKTSPACE shader decodes: per sample the barycentric, unnormalised N and T, the sign of
+    // the interpolated w, B = sign * cross(N, T), and x with [T B N] x = h (normalised for storage), so
+    // normalize(x.x*T + x.y*B + x.z*N) == h.
+    TangentConvention tangents = TangentConvention::Nmkit;
     HitRule rule = HitRule::Closest;
     // On equidistant hits: true prefers the hit whose normal is closer to the low-poly normal (ATI's
     // upper-case rules), false the one in front (lower case).
@@ -74,6 +81,9 @@ struct Stats {
     std::uint64_t escapedRays = 0;        // hemisphere rays that reached the sky
     std::uint64_t degenerateUvTriangles = 0;
     std::uint64_t degenerateTexels = 0;   // covered texels without any usable normal (left to dilation)
+    // Samples whose tangent basis is singular (tangent parallel to the normal, or zero): the vector is
+    // expressed in an orthonormal frame around the normal instead.
+    std::uint64_t degenerateFrames = 0;
     double seconds = 0.0;
 };
 

@@ -119,6 +119,7 @@ struct Renderer::Impl {
 
     std::map<std::string, GLuint> textures;  // role -> texture
     std::map<std::string, int> textureChannels;
+    TangentConvention tangentConvention = TangentConvention::Nmkit;
     ShIrradiance environment = proceduralSkyIrradiance();
     std::map<std::string, std::unique_ptr<Program>> programs;  // variant key -> program
     Program* current = nullptr;
@@ -306,12 +307,17 @@ void Renderer::setEffectForMaterial(const std::string& name) {
     setEffect(name, &features);
 }
 
+void Renderer::setTangentConvention(TangentConvention convention) { impl_->tangentConvention = convention; }
+
+TangentConvention Renderer::tangentConvention() const { return impl_->tangentConvention; }
+
 std::set<std::string> Renderer::materialRoles() const {
     std::set<std::string> roles;
     for (const auto& [role, channels] : impl_->textureChannels) {
         roles.insert(role);
         if (channels == 4) roles.insert(role + "-alpha");
     }
+    if (impl_->tangentConvention == TangentConvention::MikkTSpace) roles.insert("mikktspace-tangents");
     return roles;
 }
 

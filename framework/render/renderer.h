@@ -22,6 +22,7 @@
 #include <glm/glm.hpp>
 
 #include "core/mesh.h"
+#include "geometry/tangent_convention.h"
 #include "gl/context.h"
 #include "io/image.h"
 #include "render/camera.h"
@@ -54,7 +55,12 @@ public:
     void setEffect(const std::string& name, const std::set<std::string>* features = nullptr);
     // setEffect() with the features the current material (the roles set so far) turns on.
     void setEffectForMaterial(const std::string& name);
-    // Texture roles set so far, plus "ROLE-alpha" for four-channel images.
+    // How the mesh's tangent frames were made (default Nmkit). MikkTSpace adds the material fact
+    // "mikktspace-tangents", which turns on the effects' MIKKTSPACE feature: the exact MikkTSpace decode.
+    void setTangentConvention(TangentConvention convention);
+    TangentConvention tangentConvention() const;
+    // Texture roles set so far, plus "ROLE-alpha" for four-channel images, plus "mikktspace-tangents"
+    // under the MikkTSpace convention.
     std::set<std::string> materialRoles() const;
     void setParameter(const std::string& uniform, std::vector<float> value);
     // Diffuse environment for 'sh-irradiance' (default: the procedural sky).

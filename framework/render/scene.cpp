@@ -13,6 +13,7 @@ Scene withOnlyMaps(const Scene& scene, std::initializer_list<const char*> roles)
     s.mesh = scene.mesh;
     s.defaultYawDeg = scene.defaultYawDeg;
     s.defaultPitchDeg = scene.defaultPitchDeg;
+    s.tangents = scene.tangents;
     for (std::string r : roles) {
         if (r == "normal-map") s.normalMap = scene.normalMap;
         if (r == "tangent-normal-map") s.tangentNormalMap = scene.tangentNormalMap;
@@ -30,6 +31,7 @@ void bindMaterial(Renderer& renderer, const Scene& scene) {
     if (scene.detailMap) renderer.setTexture("detail-map", *scene.detailMap);
     if (scene.occlusionMap) renderer.setTexture("occlusion-map", *scene.occlusionMap);
     if (scene.bentNormalMap) renderer.setTexture("bent-normal-map", *scene.bentNormalMap);
+    renderer.setTangentConvention(scene.tangents);
     renderer.setEnvironment(scene.environment ? projectIrradiance(*scene.environment) : proceduralSkyIrradiance());
 }
 

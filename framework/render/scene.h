@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/mesh.h"
+#include "geometry/tangent_convention.h"
 #include "io/image.h"
 
 namespace nm::render {
@@ -22,13 +23,18 @@ struct Scene {
     std::optional<Image> occlusionMap;      // ambient occlusion in R ("occlusion-map")
     std::optional<Image> bentNormalMap;     // tangent-space bent normals ("bent-normal-map")
     std::optional<Image> environment;       // equirectangular radiance; the procedural sky when absent
+    // How mesh.tangents were made (or are to be made); MikkTSpace selects the exact decode (MIKKTSPACE).
+    TangentConvention tangents = TangentConvention::Nmkit;
     // A three-quarter view from the +X+Z side shows shape better than a straight-on one.
     float defaultYawDeg = 50.0f;
     float defaultPitchDeg = 20.0f;
 
-    // object-space when there is an object-space map, tangent-space with a tangent-space map, else gouraud.
+    // object-space when there is an object-space map, tangent-space with a tangent-space map (its
+    // per-pixel frame under MikkTSpace, whose decode is per pixel by definition), else gouraud.
     std::string defaultEffect() const {
-        return normalMap ? "object-space" : tangentNormalMap ? "tangent-space" : "gouraud";
+        if (normalMap) return "object-space";
+        if (tangentNormalMap) return tangents == TangentConvention::MikkTSpace ? "tangent-space-pixel" : "tangent-space";
+        return "gouraud";
     }
 };
 
@@ -36,7 +42,8 @@ struct Scene {
 // material turns on only those features; the environment is dropped too unless "environment" is named.
 Scene withOnlyMaps(const Scene& scene, std::initializer_list<const char*> roles);
 
-// Uploads every map the scene has under its role, and its environment's SH irradiance.
+// Uploads every map the scene has under its role, its environment's SH irradiance, and its tangent
+// convention.
 void bindMaterial(Renderer& renderer, const Scene& scene);
 
 // The built-in scene that needs no download: the procedural embossed ring (geometry/procedural.h)

@@ -239,7 +239,7 @@ TEST(BakeCli, BadInputsFailCleanlyWithoutOutput) {
          "--space"},
         {(dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " -o " + out.string() + " --bogus", "--bogus"},
         {(dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " -o " + out.string() + " --tangents lengyel",
-         "expected nmkit or mikktspace"},
+         "expected auto, nmkit or mikktspace"},
         {(dir / "low.nmf").string() + " " + (dir / "high.nmf").string() + " -o " + (dir / "out.tga").string() +
              " --16bit --space object",
          "16-bit"},

@@ -16,9 +16,8 @@
 #include "io/image.h"
 #include "io/mesh_io.h"
 #include "core/path_util.h"
-#include "geometry/mikktspace_tangents.h"
 #include "geometry/normals.h"
-#include "geometry/tangent_frames.h"
+#include "geometry/tangent_convention.h"
 
 namespace {
 
@@ -54,7 +53,8 @@ int run(int argc, char** argv) {
     bool json = false, sixteen = false, frontOnly = false;
     double targetError = 0.0;
     std::string space = "tangent", tie = "normal";
-    bool mikktspace = false;
+    nm::TangentConvention tangents = nm::TangentConvention::Nmkit;
+    bool tangentsAuto = true;
     nm::bake::Settings s;
     s.width = s.height = 0;
 
@@ -69,13 +69,11 @@ int run(int argc, char** argv) {
         .option("--width", "W", "map width", [&](const std::string& v) { width = nm::parseInt("--width", v, 1, 32768); })
         .option("--height", "H", "map height", [&](const std::string& v) { height = nm::parseInt("--height", v, 1, 32768); })
         .option("--space", "object|tangent", "normal space (default tangent)", [&](const std::string& v) { space = v; })
-        .option("--tangents", "nmkit|mikktspace",
-                "frames for a low-poly mesh without any: nmkit (as `nmkit convert` writes; default) or mikktspace",
-                [&](const std::string& v) {
-                    if (v != "nmkit" && v != "mikktspace")
-                        throw nm::Error("--tangents: expected nmkit or mikktspace, got '" + v + "'");
-                    mikktspace = v == "mikktspace";
-                })
+        .option("--tangents", "auto|nmkit|mikktspace",
+                "tangent convention of LOW: mikktspace bakes exactly what the MikkTSpace decode (the renderer's\n"
+                "MIKKTSPACE feature) reads, nmkit for nmkit's frames; frames are computed in it when LOW has none.\n"
+                "auto (default): mikktspace for glTF (.gltf, .glb), else nmkit",
+                [&](const std::string& v) { tangents = nm::parseTangentConvention("--tangents", v, true, &tangentsAuto); })
         .option("--samples", "N", "samples per texel (5, 10, 17, ... = centre + stratified grid)",
                 [&](const std::string& v) { s.samples = nm::parseInt("--samples", v, 1, 1024); })
         .option("--target-error", "DEG", "choose the fewest samples/texel whose calibrated mean normal error is under DEG",
@@ -136,12 +134,11 @@ int run(int argc, char** argv) {
     nm::validate(high, highPath);
     // Tangent space uses the frames the mesh carries (OBJ vx) or, without any, the ones `nmkit convert`
     // would write, so renderer and baker agree by construction.
+    if (tangentsAuto) tangents = nm::conventionForFile(lowPath);
+    s.tangents = tangents;
     if (s.space == nm::bake::Space::Tangent && !low.hasTangentFrames()) {
         if (!low.hasNormals()) nm::computeSmoothNormals(low);
-        if (mikktspace)
-            nm::computeMikkTSpaceTangents(low);
-        else
-            nm::computeTangentFrames(low);
+        nm::computeTangents(low, tangents);
     }
     nm::Mesh cage;
     if (!cagePath.empty()) {
@@ -185,13 +182,14 @@ int run(int argc, char** argv) {
     if (json) {
         std::printf("{\"width\": %d, \"height\": %d, \"texels\": %llu, \"covered_texels\": %llu, \"dilated_texels\": %llu, "
                     "\"samples\": %llu, \"rays\": %llu, \"hits\": %llu, \"misses\": %llu, \"occlusion_rays\": %llu, "
-                    "\"escaped_rays\": %llu, \"degenerate_uv_triangles\": %llu, \"displacement_range\": %g, "
-                    "\"seconds\": %.4f}\n",
+                    "\"escaped_rays\": %llu, \"degenerate_uv_triangles\": %llu, \"degenerate_frames\": %llu, "
+                    "\"tangents\": \"%s\", \"displacement_range\": %g, \"seconds\": %.4f}\n",
                     s.width, s.height, (unsigned long long)stats.texels, (unsigned long long)stats.coveredTexels,
                     (unsigned long long)stats.dilatedTexels, (unsigned long long)stats.samples,
                     (unsigned long long)stats.rays, (unsigned long long)stats.hits, (unsigned long long)stats.misses,
                     (unsigned long long)stats.occlusionRays, (unsigned long long)stats.escapedRays,
-                    (unsigned long long)stats.degenerateUvTriangles, static_cast<double>(range), stats.seconds);
+                    (unsigned long long)stats.degenerateUvTriangles, (unsigned long long)stats.degenerateFrames,
+                    nm::tangentConventionName(s.tangents), static_cast<double>(range), stats.seconds);
     } else {
         std::fprintf(stderr, "baked %dx%d: %llu texels covered, %llu hits, %llu misses, %.2f s\n", s.width, s.height,
                      (unsigned long long)stats.coveredTexels, (unsigned long long)stats.hits,

@@ -105,6 +105,7 @@ int run(int argc, char** argv) {
     nm::bake::Settings settings;
     settings.width = settings.height = unwrap.size;
     settings.space = nm::bake::Space::Tangent;
+    settings.tangents = nm::TangentConvention::MikkTSpace;  // the exact inverse of the glTF (MikkTSpace) decode
     settings.occlusionRays = occlusionRays;
     settings.bentRays = bent ? (occlusionRays > 0 ? occlusionRays : 261) : 0;
     settings.dilate = std::max(2, unwrap.padding);

@@ -11,7 +11,7 @@
 #include "core/args.h"
 #include "core/error.h"
 #include "geometry/normals.h"
-#include "geometry/tangent_frames.h"
+#include "geometry/tangent_convention.h"
 #include "gl/context.h"
 #include "io/image.h"
 #include "io/mesh_io.h"
@@ -25,6 +25,7 @@ struct RenderOptions {
     std::string mesh, normalMap, effect, output;
     std::string tangentNormalMap, detailMap, occlusionMap, bentNormalMap, environment;
     std::optional<float> detailTiles;
+    std::string tangents = "auto";
     int width = 1024, height = 768, samples = 4;
     std::optional<float> yaw, pitch;
     nm::render::Lighting lighting;
@@ -55,6 +56,14 @@ nm::ArgParser makeParser(const char* program, const char* summary, RenderOptions
                 "effect from effects/ (gouraud, object-space, tangent-space, tangent-space-pixel, detail, occlusion, "
                 "bent-normal, subsurface; default: object-space with a map)",
                 [&](const std::string& v) { o.effect = v; })
+        .option("--tangents", "auto|nmkit|mikktspace",
+                "tangent convention of the mesh's frames (computed in it when the mesh has none): mikktspace\n"
+                "decodes tangent-space maps exactly as MikkTSpace does (feature MIKKTSPACE; default effect\n"
+                "tangent-space-pixel); auto (default): mikktspace for glTF (.gltf, .glb), else nmkit",
+                [&](const std::string& v) {
+                    nm::parseTangentConvention("--tangents", v, true);
+                    o.tangents = v;
+                })
         .option("--size", "WxH", "image size in pixels (default 1024x768)",
                 [&](const std::string& v) { nm::parseSize("--size", v, o.width, o.height); })
         .option("--samples", "N", "multisample antialiasing samples per pixel (default 4, 1 = off)",
@@ -91,6 +100,7 @@ std::set<std::string> materialRoles(const nm::render::Scene& s) {
     if (s.detailMap) roles.insert("detail-map");
     if (s.occlusionMap) roles.insert("occlusion-map");
     if (s.bentNormalMap) roles.insert("bent-normal-map");
+    if (s.tangents == nm::TangentConvention::MikkTSpace) roles.insert("mikktspace-tangents");
     return roles;
 }
 
@@ -154,6 +164,14 @@ int renderWith(RenderOptions& o) {
     if (!o.bentNormalMap.empty()) scene.bentNormalMap = nm::readImage(o.bentNormalMap);
     if (!o.environment.empty()) scene.environment = nm::readImage(o.environment);
     if (o.mesh.empty()) useBuiltInScene(scene, o.effect);
+    bool tangentsAuto = false;
+    const nm::TangentConvention asked = nm::parseTangentConvention("--tangents", o.tangents, true, &tangentsAuto);
+    scene.tangents = tangentsAuto ? (o.mesh.empty() ? nm::TangentConvention::Nmkit : nm::conventionForFile(o.mesh)) : asked;
+    // The built-in scene comes with nmkit frames; asked for MikkTSpace, it gets those instead.
+    if (o.mesh.empty() && scene.tangents == nm::TangentConvention::MikkTSpace) {
+        scene.mesh.tangents.clear();
+        scene.mesh.binormals.clear();
+    }
     const std::string effectName = o.effect.empty() ? scene.defaultEffect() : o.effect;
 
     // Catch input mistakes before creating a context.
@@ -175,7 +193,7 @@ int renderWith(RenderOptions& o) {
         if (!scene.mesh.hasUvs())
             throw nm::Error(fmt::format("{}: effect '{}' needs tangent frames, and the mesh has no uvs to build them from",
                                         scene.name, effectName));
-        nm::computeTangentFrames(scene.mesh);
+        nm::computeTangents(scene.mesh, scene.tangents);
     }
 
     auto context = nm::gl::createOffscreenContext(o.width, o.height, o.samples);

@@ -34,6 +34,10 @@ int runView(int argc, char** argv) {
     nm::app::SceneData scene;
     if (meshPath.empty()) {
         scene = nm::app::SceneData::from(nm::render::defaultScene());
+        if (options.tangents == "mikktspace") {  // the built-in frames are nmkit's: made anew when read
+            scene.mesh.tangents.clear();
+            scene.mesh.binormals.clear();
+        }
         for (const auto& m : maps) {
             auto [role, path] = nm::app::parseMapArgument(m);
             scene.maps[role] = nm::readImage(path);

@@ -1,0 +1,32 @@
+#pragma once
+// Which tangent convention a mesh's frames follow, so baker and renderer decode a tangent-space map
+// the same way:
+//  - Nmkit: nm::computeTangentFrames (ATI-style); the renderer renormalises the interpolated normal
+//    and tangent per pixel, the baker inverts the interpolated (tangent, binormal, unit normal) frame.
+//  - MikkTSpace: nm::computeMikkTSpaceTangents (glTF, Blender, Unity, ...); the renderer decodes with
+//    the unnormalised interpolated normal and tangent, bitangent = sign * cross(N, T) per pixel, and the
+//    baker solves exactly that basis (bake::Settings::tangents).
+#include <filesystem>
+#include <string>
+
+#include "core/mesh.h"
+
+namespace nm {
+
+enum class TangentConvention { Nmkit, MikkTSpace };
+
+const char* tangentConventionName(TangentConvention c);  // "nmkit", "mikktspace"
+
+// "nmkit" or "mikktspace"; with allowAuto also "auto" (returns false in *isAuto then). Throws
+// nm::Error naming `option` otherwise.
+TangentConvention parseTangentConvention(const std::string& option, const std::string& text, bool allowAuto = false,
+                                         bool* isAuto = nullptr);
+
+// The convention a mesh file implies: glTF (.gltf, .glb) defines TANGENT as MikkTSpace, everything
+// else gets nmkit's frames.
+TangentConvention conventionForFile(const std::filesystem::path& meshFile);
+
+// Fills mesh.tangents and mesh.binormals in the given convention (may split vertices).
+void computeTangents(Mesh& mesh, TangentConvention convention);
+
+}  // namespace nm
