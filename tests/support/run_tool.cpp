@@ -10,13 +10,15 @@
 namespace nm::test {
 
 CliResult runNmkit(const std::string& args, const std::filesystem::path& dir) {
-    const auto errFile = dir / "stderr.txt";
+    const auto errFile = dir / "stderr.txt", outFile = dir / "stdout.txt";
     const std::string command =
-        fmt::format("'{}/nmkit' {} > /dev/null 2> '{}'", NMKIT_BIN_DIR, args, errFile.string());
+        fmt::format("'{}/nmkit' {} > '{}' 2> '{}'", NMKIT_BIN_DIR, args, outFile.string(), errFile.string());
     const int raw = std::system(command.c_str());
-    std::ifstream in(errFile);
-    std::string text((std::istreambuf_iterator<char>(in)), {});
-    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, text};
+    auto read = [](const std::filesystem::path& p) {
+        std::ifstream in(p);
+        return std::string((std::istreambuf_iterator<char>(in)), {});
+    };
+    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, read(errFile), read(outFile)};
 }
 
 }  // namespace nm::test

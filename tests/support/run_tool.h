@@ -1,5 +1,5 @@
 #pragma once
-// Runs build/bin/nmkit as a program, as a user would, and captures its exit status and stderr.
+// Runs build/bin/nmkit as a program, as a user would, and captures its exit status, stderr and stdout.
 #include <filesystem>
 #include <string>
 
@@ -8,9 +8,10 @@ namespace nm::test {
 struct CliResult {
     int status;  // exit code, -1 when the process did not exit normally
     std::string stderrText;
+    std::string stdoutText;
 };
 
-// `args` are passed through the shell as written; stderr goes to a file in `dir`.
+// `args` are passed through the shell as written; stderr and stdout go to files in `dir`.
 CliResult runNmkit(const std::string& args, const std::filesystem::path& dir);
 
 }  // namespace nm::test

@@ -12,10 +12,12 @@
 #include "bake/baker.h"
 #include "geometry/mikktspace_tangents.h"
 #include "gl/context.h"
+#include "io/gltf.h"
 #include "io/image.h"
 #include "render/renderer.h"
 #include "render/scene.h"
 #include "support/image_compare.h"
+#include "support/run_tool.h"
 #include "support/test_data.h"
 
 namespace {
@@ -331,4 +333,49 @@ TEST(MikkTSpaceRoundTrip, RenderMatchesObjectSpace) {
     EXPECT_LE(dExact.meanAbsDiff, tolerance.maxMeanAbsDiff);
     EXPECT_GT(dOld.meanAbsDiff, 3.0 * dExact.meanAbsDiff);
     EXPECT_GT(dOld.overFraction, tolerance.maxOverFraction);
+}
+
+// --- selection: glTF meshes decode the MikkTSpace way unless told otherwise ------------------------
+
+TEST(MikkTSpaceSelection, RendererConventionTurnsOnTheFeature) {
+    static auto context = nm::gl::createOffscreenContext(16, 16, 1);
+    Fixture f;
+    nm::render::Renderer renderer(*context);
+    renderer.setMesh(f.low);
+    renderer.setTexture("tangent-normal-map", nm::Image(4, 4, 3, 0.5f));
+    renderer.setEffectForMaterial("tangent-space-pixel");
+    EXPECT_FALSE(renderer.features().count("MIKKTSPACE"));
+    renderer.setTangentConvention(nm::TangentConvention::MikkTSpace);
+    EXPECT_TRUE(renderer.materialRoles().count("mikktspace-tangents"));
+    for (const char* effect : {"tangent-space-pixel", "detail", "occlusion"}) {
+        renderer.setEffectForMaterial(effect);
+        EXPECT_TRUE(renderer.features().count("MIKKTSPACE")) << effect;
+    }
+}
+
+TEST(MikkTSpaceSelection, NmkitRenderPicksTheDecodeFromTheMeshFile) {
+    Fixture f;
+    const auto dir = nm::test::scratchDir();
+    nm::writeGltf(dir / "field.gltf", f.low);
+    const nm::bake::Maps maps = nm::bake::bake(f.low, f.high, settingsFor(f.high, nm::TangentConvention::MikkTSpace, 128, 4));
+    nm::writeImage(dir / "field_tangent.png", nm::bake::encodeVectors(maps.normals, maps.coverage, {0.5f, 0.5f, 1.0f}));
+    const std::string common = fmt::format("render '{}' --tangent-normal-map '{}' --size 96x96 --yaw 0 --pitch 0",
+                                           (dir / "field.gltf").string(), (dir / "field_tangent.png").string());
+    auto run = [&](const std::string& extra, const char* out) {
+        const nm::test::CliResult r = nm::test::runNmkit(fmt::format("{} {} -o '{}'", common, extra, (dir / out).string()), dir);
+        EXPECT_EQ(r.status, 0) << r.stderrText;
+        return r.stdoutText;
+    };
+    const std::string automatic = run("", "auto.png");
+    EXPECT_NE(automatic.find("effect tangent-space-pixel with the MikkTSpace decode"), std::string::npos) << automatic;
+    const std::string forced = run("--tangents nmkit --effect tangent-space-pixel", "nmkit.png");
+    EXPECT_EQ(forced.find("MikkTSpace decode"), std::string::npos) << forced;
+    const std::string article = run("--tangents nmkit", "article.png");
+    EXPECT_NE(article.find("effect tangent-space,"), std::string::npos) << article;
+    // The decodes differ visibly on this mesh.
+    const auto d = nm::test::compareImages(nm::readImage(dir / "auto.png"), nm::readImage(dir / "nmkit.png"), {});
+    EXPECT_GT(d.meanAbsDiff, 0.1) << d.summary();
+    const nm::test::CliResult bad = nm::test::runNmkit(common + " --tangents lengyel -o x.png", dir);
+    EXPECT_EQ(bad.status, 1);
+    EXPECT_NE(bad.stderrText.find("expected auto, nmkit or mikktspace"), std::string::npos) << bad.stderrText;
 }

@@ -222,8 +222,9 @@ int renderWith(RenderOptions& o) {
     for (std::size_t i = 0, n = static_cast<std::size_t>(rgba.width) * rgba.height; i < n; ++i)
         for (int c = 0; c < 3; ++c) rgb.pixels[i * 3 + c] = rgba.pixels[i * 4 + c];
     nm::writeImage(o.output, rgb);
-    std::printf("wrote %s (%dx%d, %s, effect %s, %s)\n", o.output.c_str(), o.width, o.height, scene.name.c_str(),
-                effectName.c_str(), context->description().c_str());
+    std::printf("wrote %s (%dx%d, %s, effect %s%s, %s)\n", o.output.c_str(), o.width, o.height, scene.name.c_str(),
+                effectName.c_str(), renderer.features().count("MIKKTSPACE") ? " with the MikkTSpace decode" : "",
+                context->description().c_str());
     return 0;
 }
 
