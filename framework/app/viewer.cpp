@@ -40,6 +40,7 @@ const glm::vec3 kBackgrounds[] = {render::Lighting{}.background, {0.0f, 0.0f, 0.
 
 // The tangent-space effects' feature for a per-pixel frame (effects/README.md).
 constexpr const char* kPerPixelFrame = "PER_PIXEL_TBN";
+constexpr const char* kMikkTSpace = "MIKKTSPACE";
 // Made by the subsurface passes each frame, not a map of the scene.
 constexpr const char* kSubsurfaceLight = "subsurface-vertex-light";
 
@@ -61,6 +62,7 @@ constexpr const char* kHelp =
     "n        normals\n"
     "t        tangents (red) binormals (green)\n"
     "c        light to tangent space on/off\n"
+    "m        MikkTSpace decode on/off\n"
     "arrows   move the light\n"
     "f        light follows the viewer on/off\n"
     "b        background\n"
@@ -494,6 +496,22 @@ struct Viewer::Impl {
             case Window::KeyRight: moveLight(10, 0); say(prefix + ": light right"); break;
             case Window::KeyUp: moveLight(0, 10); say(prefix + ": light up"); break;
             case Window::KeyDown: moveLight(0, -10); say(prefix + ": light down"); break;
+            case 'M': {
+                // The exact MikkTSpace decode against the renormalised per-pixel frame, on the same map.
+                const auto& declared = description(effect).features;
+                if (std::none_of(declared.begin(), declared.end(), [](const auto& f) { return f.name == kMikkTSpace; })) {
+                    say(fmt::format("{}: effect {} has no MikkTSpace decode (the per-pixel frame effects have)", prefix, effect));
+                    break;
+                }
+                std::set<std::string> next = features;
+                const bool on = next.count(kMikkTSpace) == 0;
+                if (on) next.insert(kMikkTSpace);
+                else next.erase(kMikkTSpace);
+                useEffect(effect, &next);
+                features = renderer->features();
+                say(fmt::format("{}: MikkTSpace decode {} ({} {})", prefix, onOff(on), kMikkTSpace, onOff(on)));
+                break;
+            }
             case 'F':
                 followLight = !followLight;
                 if (!followLight) lightWorld = glm::transpose(glm::mat3(camera.view())) * lighting.toLightView;

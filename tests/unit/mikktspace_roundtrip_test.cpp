@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include "app/viewer.h"
 #include "bake/baker.h"
 #include "geometry/mikktspace_tangents.h"
 #include "gl/context.h"
@@ -378,4 +379,38 @@ TEST(MikkTSpaceSelection, NmkitRenderPicksTheDecodeFromTheMeshFile) {
     const nm::test::CliResult bad = nm::test::runNmkit(common + " --tangents lengyel -o x.png", dir);
     EXPECT_EQ(bad.status, 1);
     EXPECT_NE(bad.stderrText.find("expected auto, nmkit or mikktspace"), std::string::npos) << bad.stderrText;
+}
+
+// nmkit view: a glTF mesh starts with the MikkTSpace decode; key m turns it off, which is what
+// --tangents nmkit shows from the start.
+TEST(MikkTSpaceSelection, ViewerStartsWithTheDecodeAndKeyMTogglesIt) {
+    Fixture f;
+    const auto dir = nm::test::scratchDir();
+    nm::writeGltf(dir / "field.gltf", f.low);
+    const nm::bake::Maps maps = nm::bake::bake(f.low, f.high, settingsFor(f.high, nm::TangentConvention::MikkTSpace, 128, 4));
+    nm::writeImage(dir / "field_tangent.png", nm::bake::encodeVectors(maps.normals, maps.coverage, {0.5f, 0.5f, 1.0f}));
+    const nm::app::SceneData scene =
+        nm::app::loadScene((dir / "field.gltf").string(), {"tangent-normal-map=" + (dir / "field_tangent.png").string()});
+    EXPECT_EQ(scene.tangents, nm::TangentConvention::MikkTSpace);
+    auto view = [&](const std::string& keys, const std::string& tangents, const std::string& effect, const char* name) {
+        nm::app::ViewerOptions o;
+        o.width = o.height = 96;
+        o.samples = 1;
+        o.offscreen = true;
+        o.noOverlay = true;
+        o.tight = true;
+        o.keys = keys;
+        o.tangents = tangents;
+        o.effect = effect;
+        o.screenshot = (dir / name).string();
+        nm::app::Viewer viewer(scene, o);
+        EXPECT_EQ(viewer.run(), 0);
+        return nm::readImage(dir / name);
+    };
+    const nm::Image exact = view("", "auto", "", "exact.png");
+    const nm::Image toggled = view("m", "auto", "", "toggled.png");
+    const nm::Image renormalised = view("", "nmkit", "tangent-space-pixel", "renormalised.png");
+    EXPECT_GT(nm::test::compareImages(exact, toggled, {}).meanAbsDiff, 0.1);
+    const auto same = nm::test::compareImages(toggled, renormalised, {0, 0.0, 0.0});
+    EXPECT_EQ(same.maxChannelDiff, 0) << same.summary();
 }
