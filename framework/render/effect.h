@@ -10,7 +10,9 @@
 //   stage vertex|fragment FILE [FILE...]      sources concatenated in order (shared code first)
 //   feature NAME on|off [when ROLE...]        a #define the variant may switch (default given); with
 //                                             'when', a material turns it on exactly when it has every
-//                                             listed map role (featuresForMaterial)
+//                                             listed map role (featuresForMaterial); besides map roles a
+//                                             material has the fact "mikktspace-tangents" when the mesh's
+//                                             frames are MikkTSpace (Renderer::setTangentConvention)
 //   attribute position|normal|uv|tangent|binormal [if FEATURE]
 //   texture UNIFORM ROLE [if FEATURE]         ROLE: which material image feeds the sampler, e.g. normal-map
 //   parameter UNIFORM float|vec2|vec3|vec4 DEFAULT... [if FEATURE]
