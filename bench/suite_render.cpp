@@ -5,16 +5,21 @@
 //     included; and wall ms), PSNR (RGB, over the four images) and DSSIM = 1 - mean SSIM (luminance, 8x8
 //     windows at a stride of 4, the constants of Wang et al. 2004), the same two over the pixels that are
 //     foreground in both images (shading error without the silhouette), bake seconds.
+// Besides the object-space maps, each LOD gets a MikkTSpace tangent-space map (1024^2, baked in the MikkTSpace
+// mode like `nmkit pipeline`) drawn with tangent-space-pixel: kind lod-tangent-map with the exact MikkTSpace
+// decode (MIKKTSPACE), lod-tangent-map-renormalised with the same map through the renormalised frame.
 // --model ring: the procedural embossed ring's high-poly (geometry/procedural.h) at 1280 x 448 quads
 // (1.15M triangles) instead, written to render_ring.csv.
 // Usage: suite_render [--quick] --out DIR [--images DIR] [--model bunny|ring] [--high FILE]
 #include <algorithm>
 #include <memory>
+#include <set>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "bake/baker.h"
+#include "geometry/mikktspace_tangents.h"
 #include "geometry/normals.h"
 #include "geometry/procedural.h"
 #include "geometry/simplify.h"
@@ -190,6 +195,35 @@ int main(int argc, char** argv) try {
             std::fprintf(stderr, "  lod %5zu + %4d^2 map: %.1f cpu-ms, PSNR %.2f dB, DSSIM %.4f, interior %.2f dB / %.4f (bake %.2f s)\n",
                          tris, size, f.cpuMs, e.psnr, e.dssim, e.psnrInterior, e.dssimInterior, stats.seconds);
             if (size == 1024) save(f, fmt::format("lod{}-map{}", lod, size));
+        }
+        {
+            constexpr int kTangentMapSize = 1024;
+            nm::Mesh mikk = low;
+            nm::computeMikkTSpaceTangents(mikk);
+            nm::bake::Settings s;
+            s.width = s.height = kTangentMapSize;
+            s.space = nm::bake::Space::Tangent;
+            s.tangents = nm::TangentConvention::MikkTSpace;
+            s.dilate = 16;
+            nm::bake::Stats stats;
+            const nm::bake::Maps maps = nm::bake::bake(mikk, high, s, &stats);
+            renderer.setMesh(mikk);
+            renderer.setTexture("tangent-normal-map", nm::bake::encodeVectors(maps.normals, maps.coverage, {0.5f, 0.5f, 1.0f}));
+            renderer.setTangentConvention(nm::TangentConvention::MikkTSpace);
+            const std::set<std::string> renormalised{"PER_PIXEL_TBN", "SPECULAR"};
+            for (const bool exact : {true, false}) {
+                if (exact) renderer.setEffectForMaterial("tangent-space-pixel");
+                else renderer.setEffect("tangent-space-pixel", &renormalised);
+                const Frames f = renderAll(*gl, renderer, cameras, repeat);
+                e = compare(f.images, reference.images);
+                csv += fmt::format("lod-tangent-map{},{},{},{:.3f},{:.3f},{},{:.3f}\n", exact ? "" : "-renormalised", tris,
+                                   kTangentMapSize, f.cpuMs, f.wallMs, errorColumns(e), stats.seconds);
+                std::fprintf(stderr, "  lod %5zu + %4d^2 MikkTSpace tangent map, %s decode: %.1f cpu-ms, PSNR %.2f dB, DSSIM %.4f, interior %.2f dB / %.4f\n",
+                             tris, kTangentMapSize, exact ? "exact" : "renormalised", f.cpuMs, e.psnr, e.dssim, e.psnrInterior,
+                             e.dssimInterior);
+                if (exact) save(f, fmt::format("lod{}-tangent-map{}", lod, kTangentMapSize));
+            }
+            renderer.setTangentConvention(nm::TangentConvention::Nmkit);
         }
     }
     suite::writeCsv(out / (model == "ring" ? "render_ring.csv" : "render.csv"), csv);
