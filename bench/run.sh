@@ -140,8 +140,8 @@ do for [panel in "7 9"] {
   set title (p == 7 ? "whole image (silhouettes count)" : "interior pixels only (shading)")
   set ylabel (p == 7 ? "DSSIM = 1 - SSIM (luminance)" : "DSSIM over windows inside both silhouettes")
   plot for [s in "256 512 1024 2048"] data every ::1 using (strcol(1) eq "lod-map" && $3 == s ? $4 : 1/0):p with linespoints pt 7 title "LOD + ".s."^2 map", \
-       data every ::1 using (strcol(1) eq "lod-tangent-map" ? $4 : 1/0):p with linespoints pt 5 dt 2 lc rgb "#8040c0" title "LOD + 1024^2 MikkTSpace tangent map", \
-       data every ::1 using (strcol(1) eq "lod-tangent-map-renormalised" ? $4 : 1/0):p with linespoints pt 13 dt 3 lc rgb "#c080e0" title "same map, renormalised frame", \
+       data every ::1 using (strcol(1) eq "lod-tangent-map" ? $4 : 1/0):p with linespoints pt 5 dt 2 lc rgb "#8040c0" title "LOD + 1024^2 MikkTSpace map", \
+       data every ::1 using (strcol(1) eq "lod-tangent-map-renormalised" ? $4 : 1/0):p with linespoints pt 13 dt 3 lc rgb "#c080e0" title "same, renormalised", \
        data every ::1 using (strcol(1) eq "lod-phong" ? $4 : 1/0):p with linespoints pt 4 dt 3 title "LOD, per-pixel, no map", \
        data every ::1 using (strcol(1) eq "lod-gouraud" ? $4 : 1/0):p with linespoints pt 6 dt 3 title "LOD, per-vertex, no map", \
        data every ::1 using (strcol(1) eq "high-gouraud" ? $4 : 1/0):p with points pt 9 ps 2.5 lc rgb "#d02020" title "high-poly, per-vertex", \
@@ -158,7 +158,7 @@ set title "Render (".what."): PSNR against the per-pixel-lit high-poly"
 unset logscale y
 set ylabel "PSNR (dB, RGB, 4 views)"
 plot for [s in "256 512 1024 2048"] data every ::1 using (strcol(1) eq "lod-map" && $3 == s ? $4 : 1/0):6 with linespoints pt 7 title "LOD + ".s."^2 map", \
-     data every ::1 using (strcol(1) eq "lod-tangent-map" ? $4 : 1/0):6 with linespoints pt 5 dt 2 lc rgb "#8040c0" title "LOD + 1024^2 MikkTSpace tangent map", \
+     data every ::1 using (strcol(1) eq "lod-tangent-map" ? $4 : 1/0):6 with linespoints pt 5 dt 2 lc rgb "#8040c0" title "LOD + 1024^2 MikkTSpace map", \
      data every ::1 using (strcol(1) eq "lod-phong" ? $4 : 1/0):6 with linespoints pt 4 dt 3 title "LOD, per-pixel, no map", \
      data every ::1 using (strcol(1) eq "lod-gouraud" ? $4 : 1/0):6 with linespoints pt 6 dt 3 title "LOD, per-vertex, no map", \
      data every ::1 using (strcol(1) eq "high-gouraud" ? $4 : 1/0):6 with points pt 9 ps 2.5 lc rgb "#d02020" title "high-poly, per-vertex", \
