@@ -9,6 +9,7 @@
 #include "core/atomic_file.h"
 #include "core/bit_key.h"
 #include "core/error.h"
+#include "core/file_bytes.h"
 
 namespace nm {
 
@@ -79,17 +80,6 @@ private:
     std::filesystem::path path_;
     std::vector<char> bytes_;
 };
-
-std::vector<char> readWholeFile(const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) fail(path, "cannot open the file for reading");
-    in.seekg(0, std::ios::end);
-    std::vector<char> bytes(static_cast<std::size_t>(in.tellg()));
-    in.seekg(0);
-    in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!in) fail(path, "cannot read the file");
-    return bytes;
-}
 
 using CornerKey = BitKey<kFloatsPerCorner>;  // position, normal, uv
 

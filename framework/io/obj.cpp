@@ -10,6 +10,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/file_bytes.h"
 
 namespace nm {
 
@@ -35,22 +36,6 @@ const char* tokenEnd(const char* p, const char* end) {
 
 std::string_view quoted(const char* begin, const char* end) {
     return std::string_view(begin, static_cast<std::size_t>(end - begin));
-}
-
-std::vector<char> readWholeFile(const std::filesystem::path& path) {
-    std::FILE* f = std::fopen(path.c_str(), "rb");
-    if (!f) fail(path, "cannot open the file for reading");
-    std::vector<char> bytes;
-    char chunk[1 << 16];
-    std::size_t got;
-    std::error_code ec;
-    const auto size = std::filesystem::file_size(path, ec);
-    if (!ec) bytes.reserve(static_cast<std::size_t>(size));
-    while ((got = std::fread(chunk, 1, sizeof chunk, f)) > 0) bytes.insert(bytes.end(), chunk, chunk + got);
-    const bool bad = std::ferror(f) != 0;
-    std::fclose(f);
-    if (bad) fail(path, "cannot read the file");
-    return bytes;
 }
 
 class ObjParser {

@@ -10,6 +10,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/file_bytes.h"
 
 namespace nm {
 
@@ -314,9 +315,7 @@ VertexLayout vertexLayout(const Element& e, const std::filesystem::path& path) {
 }  // namespace
 
 Mesh readPly(const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) fail(path, "cannot open the file for reading");
-    std::vector<char> bytes{std::istreambuf_iterator<char>(in), {}};
+    const std::vector<char> bytes = readWholeFile(path);
     const Header header = parseHeader(path, bytes);
 
     const Element* vertexElement = nullptr;
