@@ -70,14 +70,18 @@ Taps tapsAt(const Mesh& low, std::int32_t triangle, const glm::vec3& b, int widt
     return t;
 }
 
-// The renderer's per-pixel frame (tangent-space.frag, PER_PIXEL_TBN) applied to a map normal.
-glm::vec3 shownNormal(const Mesh& low, std::int32_t triangle, const glm::vec3& b, const glm::vec3& mapNormal, Space space) {
+// The renderer's per-pixel frame (tangent-space.frag, PER_PIXEL_TBN) applied to a map normal: N and T
+// as interpolated for the MikkTSpace decode (MIKKTSPACE), renormalised for nmkit's.
+glm::vec3 shownNormal(const Mesh& low, std::int32_t triangle, const glm::vec3& b, const glm::vec3& mapNormal, Space space,
+                      TangentConvention tangents) {
     const glm::vec3 m = normalised(mapNormal, glm::vec3(0.0f));
     if (space == Space::Object) return m;
     const std::uint32_t* i = &low.indices[3 * static_cast<std::size_t>(triangle)];
-    const glm::vec3 n = normalised(b.x * low.normals[i[0]] + b.y * low.normals[i[1]] + b.z * low.normals[i[2]], glm::vec3(0, 0, 1));
+    const glm::vec3 ni = b.x * low.normals[i[0]] + b.y * low.normals[i[1]] + b.z * low.normals[i[2]];
     const glm::vec4 t4 = b.x * low.tangents[i[0]] + b.y * low.tangents[i[1]] + b.z * low.tangents[i[2]];
-    const glm::vec3 t = normalised(glm::vec3(t4), glm::vec3(1, 0, 0));
+    const bool exact = tangents == TangentConvention::MikkTSpace;
+    const glm::vec3 n = exact ? ni : normalised(ni, glm::vec3(0, 0, 1));
+    const glm::vec3 t = exact ? glm::vec3(t4) : normalised(glm::vec3(t4), glm::vec3(1, 0, 0));
     const glm::vec3 bitangent = (t4.w < 0.0f ? -1.0f : 1.0f) * glm::cross(n, t);
     return normalised(m.x * t + m.y * bitangent + m.z * n, glm::vec3(0.0f));
 }
@@ -103,8 +107,8 @@ AssetError summarise(std::vector<double>& angles, std::size_t gaps) {
 
 // The error of a map given as a texel lookup (true: a value; false: background).
 template <class Fetch>
-AssetError measureWith(const Mesh& low, const ErrorProbe& probe, int width, int height, Space space, int levels,
-                       const Fetch& fetch) {
+AssetError measureWith(const Mesh& low, const ErrorProbe& probe, int width, int height, Space space,
+                       TangentConvention tangents, int levels, const Fetch& fetch) {
     std::vector<double> angles(probe.truth.size());
     std::size_t gaps = 0;
     for (std::size_t p = 0; p < probe.truth.size(); ++p) {
@@ -120,7 +124,7 @@ AssetError measureWith(const Mesh& low, const ErrorProbe& probe, int width, int 
             if (!fetch(taps.texel[k], v)) v = background(space);
             sum += taps.weight[k] * stored(v, levels);
         }
-        const glm::vec3 shown = shownNormal(low, probe.lowTriangle[p], probe.lowBarycentrics[p], sum, space);
+        const glm::vec3 shown = shownNormal(low, probe.lowTriangle[p], probe.lowBarycentrics[p], sum, space, tangents);
         angles[p] = glm::dot(shown, shown) > 0.5f ? angleBetween(shown, probe.truth[p]) : kGapDegrees;
     }
     return summarise(angles, gaps);
@@ -276,8 +280,9 @@ ErrorProbe probeLowPoly(const Mesh& high, const Mesh& low, const AssetErrorOptio
     return probe;
 }
 
-AssetError measureAssetError(const Mesh& low, const ErrorProbe& probe, const Maps& maps, Space space, int levels) {
-    return measureWith(low, probe, maps.width, maps.height, space, levels, [&](glm::ivec2 t, glm::vec3& out) {
+AssetError measureAssetError(const Mesh& low, const ErrorProbe& probe, const Maps& maps, Space space,
+                             TangentConvention tangents, int levels) {
+    return measureWith(low, probe, maps.width, maps.height, space, tangents, levels, [&](glm::ivec2 t, glm::vec3& out) {
         if (!maps.coverage[static_cast<std::size_t>(t.y) * maps.width + t.x]) return false;
         const float* v = maps.normals.at(t.x, t.y);
         out = {v[0], v[1], v[2]};
@@ -394,7 +399,7 @@ Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, con
         s.displacement = false;
         s.progress = nullptr;
         const Maps maps = bakeTexels(*low, high, s, sized.raster, sized.texels);
-        c.error = measureWith(*low, probe->second, c.size, c.size, s.space, options.error.quantisationLevels,
+        c.error = measureWith(*low, probe->second, c.size, c.size, s.space, s.tangents, options.error.quantisationLevels,
                               [&](glm::ivec2 t, glm::vec3& out) { return sparseFetch(sized, maps, s.dilate, t, out); });
         c.bakeRays = sized.coveredTexels * static_cast<std::uint64_t>(c.samples) * 2;
         c.seconds = seconds(t0);

@@ -47,9 +47,9 @@ std::vector<glm::vec3> sampleSurface(const Mesh& high, int count, std::uint32_t 
 
 ErrorProbe probeLowPoly(const Mesh& high, const Mesh& low, const AssetErrorOptions& options);
 
-// The error of `low` with a full map (`maps.normals` as baked, `space` as baked).
+// The error of `low` with a full map (`maps.normals` as baked, in `space` and for the `tangents` decode).
 AssetError measureAssetError(const Mesh& low, const ErrorProbe& probe, const Maps& maps, Space space,
-                             int quantisationLevels);
+                             TangentConvention tangents, int quantisationLevels);
 
 struct CalibrationOptions {
     double targetDegrees = 1.0;

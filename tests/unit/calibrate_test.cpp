@@ -75,6 +75,7 @@ std::shared_ptr<const nm::Mesh> makeLow(std::size_t triangles, int size) {
 nm::bake::Settings settings() {
     nm::bake::Settings s;
     s.space = nm::bake::Space::Tangent;
+    s.tangents = nm::TangentConvention::MikkTSpace;  // as nmkit pipeline bakes
     s.dilate = 2;
     return s;
 }
@@ -111,7 +112,7 @@ bool lineHits(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& a, con
 
 // The finished asset's error against the exact surface: area-weighted mean angle at a regular jittered
 // grid of surface points (not the calibration's points), the map quantised to 8 bits, bilinear with
-// repeat wrap, decoded with the normalised interpolated frame (B = sign * N x T) as the renderer does.
+// repeat wrap, decoded with the interpolated MikkTSpace frame (B = sign * N x T) as the renderer does.
 double independentError(const nm::Mesh& low, const nm::bake::Maps& maps) {
     double sum = 0.0, weights = 0.0;
     const int n = 48;
@@ -160,8 +161,8 @@ double independentError(const nm::Mesh& low, const nm::bake::Maps& maps) {
                     }
                 }
                 m = glm::normalize(m);
-                const glm::dvec3 N = glm::normalize(nrm), T = glm::normalize(glm::dvec3(tan)),
-                                 B = (tan.w < 0.0 ? -1.0 : 1.0) * glm::cross(N, T);
+                // The MikkTSpace decode: N and T as interpolated, not renormalised.
+                const glm::dvec3 N = nrm, T = glm::dvec3(tan), B = (tan.w < 0.0 ? -1.0 : 1.0) * glm::cross(N, T);
                 const glm::dvec3 shown = glm::normalize(m.x * T + m.y * B + m.z * N);
                 angle = std::acos(std::clamp(glm::dot(shown, truth), -1.0, 1.0)) * 57.29577951308232;
             }
@@ -228,7 +229,7 @@ TEST(Calibrate, SparseBakeGivesTheFullBakesError) {
         s.samples = candidate.samples;
         const nm::bake::Maps maps = nm::bake::bake(*low, high(), s);
         const nm::bake::ErrorProbe probe = nm::bake::probeLowPoly(preparedHigh().mesh(), *low, o.error);
-        const nm::bake::AssetError full = nm::bake::measureAssetError(*low, probe, maps, s.space, 255);
+        const nm::bake::AssetError full = nm::bake::measureAssetError(*low, probe, maps, s.space, s.tangents, 255);
         EXPECT_NEAR(full.meanDegrees, candidate.error.meanDegrees, 1e-3)
             << candidate.triangles << " triangles at " << candidate.size;
         EXPECT_EQ(full.points, candidate.error.points);

@@ -120,6 +120,7 @@ int run(int argc, char** argv) {
     nm::bake::Settings settings;
     settings.width = settings.height = unwrap.size;
     settings.space = nm::bake::Space::Tangent;
+    settings.tangents = nm::TangentConvention::MikkTSpace;  // the exact inverse of the glTF (MikkTSpace) decode
     settings.occlusionRays = occlusionRays;
     settings.bentRays = bent ? (occlusionRays > 0 ? occlusionRays : 261) : 0;
     settings.dilate = std::max(2, unwrap.padding);
@@ -212,7 +213,7 @@ int run(int argc, char** argv) {
         check.seed = 2;
         check.points = 16384;
         const nm::bake::AssetError e = nm::bake::measureAssetError(
-            low, nm::bake::probeLowPoly(prepared->mesh(), low, check), maps, settings.space, check.quantisationLevels);
+            low, nm::bake::probeLowPoly(prepared->mesh(), low, check), maps, settings.space, settings.tangents, check.quantisationLevels);
         calibrationJson.insert(calibrationJson.size() - 1, fmt::format(", \"final_mean_degrees\": {:.4f}, \"final_p95_degrees\": {:.4f}",
                                                                         e.meanDegrees, e.p95Degrees));
         stages.done("check", fmt::format("the finished asset at {} other points: mean {:.3f} deg, p95 {:.2f} deg (target {:.3g})",
