@@ -13,6 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include "bake/baker.h"
+#include "bake/calibrate.h"
 #include "bake/ray_scene.h"
 #include "bake/sampling.h"
 #include "bake/uv_raster.h"
@@ -243,5 +244,29 @@ BENCHMARK_CAPTURE(bareEmbree, bunny_256_ao261_rays_packets16, kBunnyLow, kBunnyH
 BENCHMARK_CAPTURE(bakeCase, bunny_1024_object_ao64, kBunnyLow, kBunnyHigh, 1024, S::Object, 1, 64)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK_CAPTURE(bakeCase, bunny_1024_tangent_ao261, kBunnyLow, kBunnyHigh, 1024, S::Tangent, 1, 261)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK_CAPTURE(bakeCase, bunny_1024_tangent_ao581, kBunnyLow, kBunnyHigh, 1024, S::Tangent, 1, 581)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+
+// --target-error on a given low-poly (nmkit bake's path): the calibration alone, its high-poly BVH built
+// before (the final bake reuses it). Counters: candidates measured and the chosen map size.
+void calibrateCase(benchmark::State& state, const char* low, const char* high, double targetDegrees) {
+    const Pair& m = meshes(low, high);
+    if (!m.ok) {
+        state.SkipWithError("shared data not present");
+        return;
+    }
+    const nm::bake::PreparedHigh prepared(m.high);
+    nm::bake::Settings s;
+    s.space = nm::bake::Space::Tangent;
+    nm::bake::CalibrationOptions o;
+    o.targetDegrees = targetDegrees;
+    o.sizes = {128, 256, 512, 1024, 2048};
+    const auto shared = std::shared_ptr<const nm::Mesh>(&m.low, [](const nm::Mesh*) {});
+    nm::bake::Calibration c;
+    for (auto _ : state) c = nm::bake::calibrate(prepared, [&](std::size_t, int) { return shared; }, s, o);
+    state.counters["candidates"] = static_cast<double>(c.candidates.size());
+    state.counters["size"] = c.chosen.size;
+    state.counters["bound_deg"] = c.chosen.error.upperDegrees;
+}
+BENCHMARK_CAPTURE(calibrateCase, bunny_target_2deg, kBunnyLow, kBunnyHigh, 2.0)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(calibrateCase, bunny_target_1deg, kBunnyLow, kBunnyHigh, 1.0)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 BENCHMARK_MAIN();
