@@ -6,6 +6,9 @@
 # A KEYS entry "resize:WxH" resizes the window instead and waits for the viewer's "resize:" line;
 # "drag:BUTTON:DX,DY" drags with mouse button 1/2/3 from the window's centre and waits for "drag:";
 # "wheel:up" / "wheel:down" turns the wheel one step and waits for "wheel:".
+# "type:TEXT" types TEXT (no spaces) as characters and waits for nothing (the viewer answers
+# text-entry keys such as Return); "key:NAME" sends key NAME and waits for its answer even where
+# NAME is Escape (which otherwise ends the session, e.g. Escape closing the load prompt).
 # Usage: viewer_session.sh LOG TITLE "KEYS" COMMAND [ARGS...]
 # Waits are generous (60 s for the first frame, 30 s per key) because CI machines are loaded.
 set -uo pipefail
@@ -56,6 +59,11 @@ for key in $keys; do
       xdotool mousemove --window "$wid" $((WIDTH / 2)) $((HEIGHT / 2)) click "$wheel" || fail "xdotool could not scroll"
       wait_for "^wheel: " $((turned + 1)) 30 || fail "no answer to $key"
       continue ;;
+    type:*)
+      xdotool type --window "$wid" --delay 20 -- "${key#type:}" || fail "xdotool could not type $key"
+      continue ;;
+    key:*)
+      key=${key#key:} ;;
     q|Escape)
       # The window is gone before xdotool sends the release, which xdotool reports as an error.
       xdotool key --window "$wid" "$key" 2>/dev/null || true

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <set>
 #include <sstream>
+#include <utility>
 
 #include <fmt/format.h>
 #include <glm/gtc/matrix_transform.hpp>
@@ -65,7 +66,8 @@ constexpr const char* kHelp =
     "f        light follows the viewer on/off\n"
     "b        background\n"
     "r        reset view\n"
-    "l        load: drop a mesh or map file\n"
+    "l        load: type a mesh or map path\n"
+    "         (or drop the file on the window)\n"
     "o        text overlay on/off\n"
     "p        screenshot (png)\n"
     "h, f1    this help\n"
@@ -183,12 +185,15 @@ int keyCode(const std::string& name) {
     std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     if (n.size() == 1 && std::isalnum(static_cast<unsigned char>(n[0]))) return std::toupper(static_cast<unsigned char>(n[0]));
     if (n == "esc" || n == "escape") return Window::KeyEscape;
+    if (n == "enter" || n == "return") return Window::KeyEnter;
+    if (n == "backspace") return Window::KeyBackspace;
     if (n == "f1") return Window::KeyF1;
     if (n == "left") return Window::KeyLeft;
     if (n == "right") return Window::KeyRight;
     if (n == "up") return Window::KeyUp;
     if (n == "down") return Window::KeyDown;
-    throw Error(fmt::format("--keys: unknown key '{}' (expected a letter, a digit, esc, f1, left, right, up or down)", name));
+    throw Error(fmt::format(
+        "--keys: unknown key '{}' (expected a letter, a digit, esc, enter, backspace, f1, left, right, up or down)", name));
 }
 
 std::string keyName(int key) {
@@ -196,6 +201,9 @@ std::string keyName(int key) {
     if (key >= '0' && key <= '9') return std::string(1, static_cast<char>(key));
     switch (key) {
         case Window::KeyEscape: return "Esc";
+        case Window::KeyEnter:
+        case Window::KeyKeypadEnter: return "Enter";
+        case Window::KeyBackspace: return "Backspace";
         case Window::KeyF1: return "F1";
         case Window::KeyLeft: return "left";
         case Window::KeyRight: return "right";
@@ -228,6 +236,9 @@ struct Viewer::Impl {
     bool linesDirty = true;
     std::string mapShown;           // role of the map in the map view
     bool dirty = true, quit = false, screenshotRequested = false;
+    // The load prompt ('l'): while open, keys type into it instead of acting.
+    std::optional<std::string> prompt;
+    bool swallowOpeningChar = false;  // the 'l' typed by the key press that opened the prompt
     int screenshotCount = 0;
     double lastFrameMs = 0.0;
     std::vector<int> scriptedKeys;
@@ -426,6 +437,10 @@ struct Viewer::Impl {
 
     void handleKey(int key) {
         const std::string prefix = "key " + keyName(key);
+        if (prompt) {
+            handlePromptKey(key, prefix);
+            return;
+        }
         switch (key) {
             case '1': case '2': case '3': case '4': case '5': case '6': case '7': case '8': case '9': {
                 const EffectSlot& slot = effectSlots()[static_cast<std::size_t>(key - '1')];
@@ -500,7 +515,10 @@ struct Viewer::Impl {
                 camera = home;
                 say(prefix + ": view reset");
                 break;
-            case 'L': say(prefix + ": drop a mesh (.obj, .nmf, ...) or a map ([ROLE=]image) on the window to load it"); break;
+            case 'L':
+                prompt.emplace();
+                say(prefix + ": load: type a mesh (.obj, .nmf, ...) or map ([ROLE=]image) path, Enter loads, Esc cancels");
+                break;
             case 'S':
                 split = !split;
                 if (split) display = Display::Lit;  // the split screen shows two lit halves
@@ -537,31 +555,97 @@ struct Viewer::Impl {
         return true;
     }
 
+    // Keys while the prompt is open: Backspace, Enter (load) and Esc (cancel) edit it; every other
+    // key is text, which arrives through handleChar.
+    void handlePromptKey(int key, const std::string& prefix) {
+        if (key == Window::KeyBackspace) {
+            if (!prompt->empty()) {
+                // Drop one UTF-8 character: its continuation bytes, then its lead byte.
+                while (!prompt->empty() && (static_cast<unsigned char>(prompt->back()) & 0xC0) == 0x80) prompt->pop_back();
+                if (!prompt->empty()) prompt->pop_back();
+            }
+            say(fmt::format("{}: load: {}", prefix, *prompt));
+        } else if (key == Window::KeyEnter || key == Window::KeyKeypadEnter) {
+            const std::string text = *prompt;
+            prompt.reset();
+            if (text.empty()) say(prefix + ": load failed: no path typed");
+            else {
+                std::string message;
+                if (loadPath(text, "load", message)) say(fmt::format("{}: load: {}", prefix, message));
+                else say(fmt::format("{}: load failed: {}; keeping {}", prefix, message, scene.name));
+            }
+        } else if (key == Window::KeyEscape) {
+            prompt.reset();
+            say(prefix + ": load cancelled");
+        } else {
+            return;  // text comes through handleChar
+        }
+        dirty = true;
+    }
+
+    void handleChar(unsigned codepoint) {
+        if (std::exchange(swallowOpeningChar, false) && (codepoint == 'l' || codepoint == 'L')) return;
+        if (!prompt || codepoint < 0x20 || codepoint == 0x7F || codepoint > 0x10FFFF) return;
+        // UTF-8, so paths with any characters load (the overlay's font shows '?' for those it lacks).
+        std::string& p = *prompt;
+        if (codepoint < 0x80) {
+            p += static_cast<char>(codepoint);
+        } else if (codepoint < 0x800) {
+            p += static_cast<char>(0xC0 | (codepoint >> 6));
+            p += static_cast<char>(0x80 | (codepoint & 0x3F));
+        } else if (codepoint < 0x10000) {
+            p += static_cast<char>(0xE0 | (codepoint >> 12));
+            p += static_cast<char>(0x80 | ((codepoint >> 6) & 0x3F));
+            p += static_cast<char>(0x80 | (codepoint & 0x3F));
+        } else {
+            p += static_cast<char>(0xF0 | (codepoint >> 18));
+            p += static_cast<char>(0x80 | ((codepoint >> 12) & 0x3F));
+            p += static_cast<char>(0x80 | ((codepoint >> 6) & 0x3F));
+            p += static_cast<char>(0x80 | (codepoint & 0x3F));
+        }
+        dirty = true;
+    }
+
+    // Loads a mesh (replacing the mesh, keeping the maps) or, by its extension, a map
+    // ([ROLE=]PATH). On failure nothing changes and `message` says why.
+    // `prefix` starts the line of an effect change the load forces ("load", "drop").
+    bool loadPath(const std::string& text, const std::string& prefix, std::string& message) {
+        try {
+            auto [role, path] = parseMapArgument(text);
+            if (isImagePath(path)) {
+                Image map = readImage(path);
+                renderer->setTexture(role, map);
+                scene.maps[role] = std::move(map);
+                missing.clear();
+                if (role == mapShown) mapShown.clear();
+                message = fmt::format("{} loaded as {} ({}x{})", path.string(), role, scene.maps[role].width,
+                                      scene.maps[role].height);
+                if (!missingFor(effect).empty()) chooseEffect("gouraud", prefix);
+            } else {
+                SceneData loaded = loadScene(text, {});
+                validate(loaded.mesh, loaded.name);
+                loaded.maps = std::move(scene.maps);
+                scene = std::move(loaded);
+                missing.clear();
+                setMesh();
+                frameView();
+                message = fmt::format("mesh {} loaded ({} triangles)", text, scene.mesh.triangleCount());
+                if (!missingFor(effect).empty()) chooseEffect("gouraud", prefix);
+                else useEffect(effect, &features);
+            }
+            dirty = true;
+            return true;
+        } catch (const Error& e) {
+            message = e.what();
+            return false;
+        }
+    }
+
     void onDrop(const std::vector<std::string>& paths) {
         for (const auto& text : paths) {
-            missing.clear();
-            try {
-                auto [role, path] = parseMapArgument(text);
-                if (isImagePath(path)) {
-                    scene.maps[role] = readImage(path);
-                    renderer->setTexture(role, scene.maps[role]);
-                    if (role == mapShown) mapShown.clear();
-                    if (!missingFor(effect).empty()) chooseEffect("gouraud", "drop");
-                    say(fmt::format("drop: {} loaded as {} ({}x{})", path.string(), role, scene.maps[role].width,
-                                    scene.maps[role].height));
-                } else {
-                    SceneData loaded = loadScene(text, {});
-                    loaded.maps = std::move(scene.maps);
-                    scene = std::move(loaded);
-                    setMesh();
-                    frameView();
-                    say(fmt::format("drop: mesh {} loaded ({} triangles)", text, scene.mesh.triangleCount()));
-                    if (!missingFor(effect).empty()) chooseEffect("gouraud", "drop");
-                    else useEffect(effect, &features);
-                }
-            } catch (const Error& e) {
-                say(fmt::format("drop: error: {}", e.what()));
-            }
+            std::string message;
+            if (loadPath(text, "drop", message)) say("drop: " + message);
+            else say("drop: error: " + message);
         }
         dirty = true;
     }
@@ -616,6 +700,17 @@ struct Viewer::Impl {
             overlay->rect(0, 0, BitmapFont::textWidth(text) * scale + 2 * pad, BitmapFont::textHeight(text) * scale + 2 * pad,
                           panel);
             overlay->text(pad, pad, text, ink, scale);
+        }
+        if (prompt) {
+            // One line along the bottom, the end of a long path kept in view, with a cursor.
+            const float pad = 4.0f * scale;
+            const int fits = std::max(8, static_cast<int>((w - 2 * pad) / (BitmapFont::kAdvance * scale)) - 8);
+            std::string shown = *prompt;
+            if (static_cast<int>(shown.size()) > fits) shown = "..." + shown.substr(shown.size() - (fits - 3));
+            const std::string line = "load: " + shown + "_";
+            const float lineHeight = BitmapFont::textHeight(line) * scale + 2 * pad;
+            overlay->rect(0, h - lineHeight, static_cast<float>(w), lineHeight, {0.0f, 0.0f, 0.0f, 0.75f});
+            overlay->text(pad, h - lineHeight + pad, line, ink, scale);
         }
         if (help) {
             const float tw = static_cast<float>(BitmapFont::textWidth(kHelp) * scale);
@@ -681,7 +776,14 @@ Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<
 
     if (r.window) {
         Window::Callbacks callbacks;
-        callbacks.onKey = [this](int key) { impl_->handleKey(key); };
+        callbacks.onKey = [this](int key) {
+            Impl& v = *impl_;
+            const bool wasOpen = v.prompt.has_value();
+            v.handleKey(key);
+            // The press that opened the prompt also types its 'l', which must not land in it.
+            v.swallowOpeningChar = !wasOpen && v.prompt.has_value();
+        };
+        callbacks.onChar = [this](unsigned codepoint) { impl_->handleChar(codepoint); };
         callbacks.onButtonDrag = [this](int button, double dx, double dy) {
             Impl& v = *impl_;
             if (button == Window::MouseLeft) {
@@ -726,6 +828,8 @@ Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<
 Viewer::~Viewer() = default;
 
 void Viewer::handleKey(int key) { impl_->handleKey(key); }
+
+void Viewer::handleChar(unsigned codepoint) { impl_->handleChar(codepoint); }
 
 void Viewer::load(const std::vector<std::string>& paths) { impl_->onDrop(paths); }
 
@@ -773,6 +877,7 @@ int Viewer::run() {
         if (!r.window) continue;
         if (frames > 0) r.window->pollEvents();
         else r.window->waitEvents(0.1);
+        r.swallowOpeningChar = false;  // the opening key's character comes in the same batch, if at all
     }
     return 0;
 }

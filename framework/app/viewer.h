@@ -80,9 +80,15 @@ public:
     // Runs the loop until quit or the scripted frames are done; returns the exit status.
     int run();
     // One key action (GLFW key codes: 'A'..'Z', '0'..'9', gl::Window::Key*). Prints one line.
+    // While the load prompt ('l') is open, Backspace, Enter (loads) and Esc (cancels) edit it and
+    // other keys do nothing: their text arrives through handleChar.
     void handleKey(int key);
-    // What dropping files on the window does: meshes replace the mesh, images ([ROLE=]PATH) set a map.
-    // Errors are printed ("drop: error: ..."), not thrown.
+    // A typed character (Unicode code point), as the window's char callback gives it: text for the
+    // load prompt when it is open, else ignored.
+    void handleChar(unsigned codepoint);
+    // What dropping files on the window does: meshes replace the mesh, images ([ROLE=]PATH) set a map
+    // (as Enter in the load prompt does). Errors are printed ("drop: error: ..."), not thrown; the
+    // scene stays as it was.
     void load(const std::vector<std::string>& paths);
 
 private:

@@ -56,6 +56,9 @@ class Window : public Context {
 public:
     struct Callbacks {
         std::function<void(int key)> onKey;                       // GLFW key code (ASCII for letters/digits)
+        // A typed character (Unicode code point, after the keyboard layout), for text entry; it
+        // follows the onKey of the same key press.
+        std::function<void(unsigned codepoint)> onChar;
         std::function<void(double dx, double dy)> onDrag;         // pointer motion with the left button held
         // Pointer motion with any button held (MouseLeft/Middle/Right); called besides onDrag.
         std::function<void(int button, double dx, double dy)> onButtonDrag;
@@ -66,6 +69,7 @@ public:
     };
     // GLFW's codes, so callers need no GLFW header.
     static constexpr int KeyEscape = 256;  // GLFW_KEY_ESCAPE
+    static constexpr int KeyEnter = 257, KeyBackspace = 259, KeyKeypadEnter = 335;
     static constexpr int KeyRight = 262, KeyLeft = 263, KeyDown = 264, KeyUp = 265;
     static constexpr int KeyF1 = 290;
     static constexpr int MouseLeft = 0, MouseRight = 1, MouseMiddle = 2;

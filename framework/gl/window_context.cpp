@@ -36,7 +36,13 @@ public:
         initFunctions(glfwProcAddress, "window (GLFW)");
         glfwSetKeyCallback(window_, [](GLFWwindow* w, int key, int, int action, int) {
             auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
-            if (action == GLFW_PRESS && self->callbacks_.onKey) self->callbacks_.onKey(key);
+            // Backspace repeats while held (text entry); every other key acts once per press.
+            const bool acts = action == GLFW_PRESS || (action == GLFW_REPEAT && key == GLFW_KEY_BACKSPACE);
+            if (acts && self->callbacks_.onKey) self->callbacks_.onKey(key);
+        });
+        glfwSetCharCallback(window_, [](GLFWwindow* w, unsigned codepoint) {
+            auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
+            if (self->callbacks_.onChar) self->callbacks_.onChar(codepoint);
         });
         glfwSetCursorPosCallback(window_, [](GLFWwindow* w, double x, double y) {
             auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
@@ -113,6 +119,8 @@ private:
 }  // namespace
 
 static_assert(Window::KeyEscape == GLFW_KEY_ESCAPE && Window::KeyF1 == GLFW_KEY_F1);
+static_assert(Window::KeyEnter == GLFW_KEY_ENTER && Window::KeyBackspace == GLFW_KEY_BACKSPACE &&
+              Window::KeyKeypadEnter == GLFW_KEY_KP_ENTER);
 static_assert(Window::KeyRight == GLFW_KEY_RIGHT && Window::KeyLeft == GLFW_KEY_LEFT && Window::KeyDown == GLFW_KEY_DOWN &&
               Window::KeyUp == GLFW_KEY_UP);
 static_assert(Window::MouseLeft == GLFW_MOUSE_BUTTON_LEFT && Window::MouseRight == GLFW_MOUSE_BUTTON_RIGHT &&

@@ -1,19 +1,152 @@
+// The image layer's entry points. Files go through OpenImageIO, loaded on first use from the module
+// built from io/image_oiio.cpp (io/image_backend.h says why), except plain 8- and 16-bit PNGs
+// (grey, grey+alpha, RGB, RGBA without palette or tRNS), which libpng decodes here to exactly the
+// values OpenImageIO gives (tests/unit/image_test.cpp compares both), so the viewer starts without
+// loading OpenImageIO at all. Anything else, and any PNG libpng rejects, goes to OpenImageIO.
 #include "io/image.h"
 
-#include <algorithm>
-#include <cmath>
-#include <cstdint>
-#include <string>
+#include <dlfcn.h>
+#include <png.h>
+#include <unistd.h>
 
-#include <OpenImageIO/imageio.h>
+#include <cmath>
+#include <csetjmp>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/path_util.h"
-
-// The only file that includes OpenImageIO: it bundles its own copy of fmt, which must not meet ours.
+#include "io/image_backend.h"
 
 namespace nm {
+namespace {
+
+struct Backend {
+    NmkitImageReadFn read = nullptr;
+    NmkitImageWriteFn write = nullptr;
+};
+
+std::filesystem::path executableDir() {
+    std::error_code ec;
+    const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    return ec ? std::filesystem::path() : exe.parent_path();
+}
+
+// The module is never unloaded: OpenImageIO keeps global state, and sanitizers symbolise better.
+Backend loadBackend() {
+    std::vector<std::string> candidates;
+    if (const char* env = std::getenv("NMKIT_IMAGE_PLUGIN"); env && *env) candidates.emplace_back(env);
+    // Beside the program (bin/ and lib/ of a build or install tree), then where the build put it.
+    if (const auto dir = executableDir(); !dir.empty())
+        candidates.push_back((dir.parent_path() / "lib" / NMKIT_IMAGE_PLUGIN_NAME).string());
+    candidates.emplace_back(NMKIT_IMAGE_PLUGIN_PATH);
+    std::string tried;
+    for (const auto& candidate : candidates) {
+        void* handle = dlopen(candidate.c_str(), RTLD_NOW | RTLD_LOCAL);
+        if (!handle) {
+            tried += "\n  " + std::string(dlerror());
+            continue;
+        }
+        Backend b;
+        b.read = reinterpret_cast<NmkitImageReadFn>(dlsym(handle, image_backend::kReadSymbol));
+        b.write = reinterpret_cast<NmkitImageWriteFn>(dlsym(handle, image_backend::kWriteSymbol));
+        if (b.read && b.write) return b;
+        tried += "\n  " + candidate + ": not an nmkit image module (entry points missing)";
+    }
+    throw Error("image I/O: cannot load the OpenImageIO back end (set NMKIT_IMAGE_PLUGIN to its path); tried:" + tried);
+}
+
+const Backend& backend() {
+    static const Backend b = loadBackend();  // thread-safe, once
+    return b;
+}
+
+struct FileCloser {
+    void operator()(std::FILE* f) const { std::fclose(f); }
+};
+
+struct PngHeader {
+    png_uint_32 width = 0, height = 0;
+    int bitDepth = 0, colorType = 0, channels = 0;
+};
+
+// Decodes a plain PNG (see the top) into `image`; false for anything else or on any libpng error,
+// which OpenImageIO then reads or reports. Every object with a destructor is declared before
+// setjmp, so libpng's longjmp skips no destructor.
+bool readPlainPng(std::FILE* file, Image& image) {
+    // Errors jump back to setjmp below, silently; warnings (e.g. about an sRGB profile) are dropped.
+    png_structp png = png_create_read_struct(
+        PNG_LIBPNG_VER_STRING, nullptr, [](png_structp p, png_const_charp) { png_longjmp(p, 1); },
+        [](png_structp, png_const_charp) {});
+    if (!png) return false;
+    png_infop info = png_create_info_struct(png);
+    std::vector<png_bytep> rows;
+    std::vector<std::uint16_t> wide;
+    volatile bool ok = false;
+    if (info && setjmp(png_jmpbuf(png)) == 0) {
+        png_init_io(png, file);
+        png_read_info(png, info);
+        PngHeader h;
+        h.width = png_get_image_width(png, info);
+        h.height = png_get_image_height(png, info);
+        h.bitDepth = png_get_bit_depth(png, info);
+        h.colorType = png_get_color_type(png, info);
+        h.channels = png_get_channels(png, info);
+        const bool plainType = h.colorType == PNG_COLOR_TYPE_GRAY || h.colorType == PNG_COLOR_TYPE_GRAY_ALPHA ||
+                               h.colorType == PNG_COLOR_TYPE_RGB || h.colorType == PNG_COLOR_TYPE_RGB_ALPHA;
+        const std::uint64_t values = std::uint64_t(h.width) * h.height * static_cast<std::uint64_t>(h.channels);
+        if (plainType && (h.bitDepth == 8 || h.bitDepth == 16) && !png_get_valid(png, info, PNG_INFO_tRNS) &&
+            h.width > 0 && h.height > 0 && values <= kMaxImageValues) {
+            const int w = static_cast<int>(h.width), ht = static_cast<int>(h.height);
+            image = Image(w, ht, h.channels);
+            if (h.bitDepth == 16) png_set_swap(png);  // big-endian in the file
+            png_set_interlace_handling(png);
+            png_read_update_info(png, info);
+            const std::size_t rowValues = static_cast<std::size_t>(w) * h.channels;
+            // Decoded into the float buffer's storage (as many bytes or fewer), then widened in
+            // place from the end, so no second full-size buffer is needed.
+            auto* bytes = reinterpret_cast<png_bytep>(image.pixels.data());
+            rows.resize(h.height);
+            const std::size_t rowBytes = rowValues * (h.bitDepth == 16 ? 2 : 1);
+            for (int y = 0; y < ht; ++y) rows[y] = bytes + y * rowBytes;
+            png_read_image(png, rows.data());
+            png_read_end(png, nullptr);
+            const std::size_t n = rowValues * ht;
+            // As OpenImageIO converts: value times (1 / max), in float.
+            if (h.bitDepth == 8) {
+                const float scale = 1.0f / 255.0f;
+                for (std::size_t i = n; i-- > 0;) image.pixels[i] = static_cast<float>(bytes[i]) * scale;
+            } else {
+                const float scale = 1.0f / 65535.0f;
+                const auto* shorts = reinterpret_cast<const std::uint16_t*>(bytes);
+                for (std::size_t i = n; i-- > 0;) {
+                    std::uint16_t v;
+                    std::memcpy(&v, shorts + i, sizeof v);
+                    image.pixels[i] = static_cast<float>(v) * scale;
+                }
+            }
+            ok = true;
+        }
+    }
+    png_destroy_read_struct(&png, info ? &info : nullptr, nullptr);
+    if (!ok) image = Image();
+    return ok;
+}
+
+bool hasPngSignature(std::FILE* file) {
+    png_byte signature[8];
+    const bool png = std::fread(signature, 1, 8, file) == 8 && png_sig_cmp(signature, 0, 8) == 0;
+    std::rewind(file);
+    return png;
+}
+
+}  // namespace
 
 PixelFormat defaultFormatFor(const std::filesystem::path& path) {
     return lowerExtension(path) == ".exr" ? PixelFormat::Float32 : PixelFormat::UInt8;
@@ -27,37 +160,16 @@ unsigned quantize(float v, PixelFormat format) {
 }
 
 Image readImage(const std::filesystem::path& path) {
-    OIIO::ImageSpec config;
-    config.attribute("oiio:UnassociatedAlpha", 1);  // STACK.md pitfall 2
-    auto in = OIIO::ImageInput::open(path.string(), &config);
-    if (!in) fail(path, "cannot read the image: " + OIIO::geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    const std::string size = std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" +
-                             std::to_string(spec.nchannels);
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
-        fail(path, "the image has an invalid size " + size);
-    if (spec.depth != 1 || spec.deep) fail(path, "volume and deep images are not supported (a 2D image was expected)");
-    // A header is checked before anything is allocated for it: a few bytes must not claim gigabytes.
-    const std::uint64_t values = std::uint64_t(spec.width) * std::uint64_t(spec.height) * std::uint64_t(spec.nchannels);
-    if (values > kMaxImageValues)
-        fail(path, "the image claims " + size + " values, more than the " + std::to_string(kMaxImageValues) +
-                       " (e.g. 8192x8192x4) nmkit reads");
-    Image image(spec.width, spec.height, spec.nchannels);
-    // Read in the file's own type and convert here: asking OIIO to convert makes it allocate a
-    // scanline buffer of up to 16 MB per call (and more for a lying header).
-    const OIIO::TypeDesc native = spec.channelformats.empty() ? spec.format : OIIO::TypeDesc::FLOAT;
-    if (native == OIIO::TypeDesc::FLOAT) {
-        if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data()))
-            fail(path, "cannot decode the image: " + in->geterror());
-    } else {
-        std::vector<unsigned char> raw(values * native.size());
-        if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UNKNOWN, raw.data()))
-            fail(path, "cannot decode the image: " + in->geterror());
-        if (!OIIO::convert_pixel_values(native, raw.data(), OIIO::TypeDesc::FLOAT, image.pixels.data(),
-                                        static_cast<int>(values)))
-            fail(path, "cannot convert the image's pixel type to float");
-    }
-    in->close();
+    Image image;
+    if (std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "rb")); file && hasPngSignature(file.get()))
+        if (readPlainPng(file.get(), image)) return image;
+    return readImageWithOpenImageIO(path);
+}
+
+Image readImageWithOpenImageIO(const std::filesystem::path& path) {
+    Image image;
+    std::string error;
+    if (!backend().read(path.c_str(), &image, &error)) fail(path, error);
     for (float v : image.pixels)
         if (!std::isfinite(v)) fail(path, "the image holds a NaN or infinite value");
     return image;
@@ -70,31 +182,23 @@ void writeImage(const std::filesystem::path& path, const Image& image, PixelForm
     const std::string ext = lowerExtension(path);
     if (format == PixelFormat::UInt16 && (ext == ".tga" || ext == ".jpg" || ext == ".jpeg"))
         fail(path, "this file format cannot store 16-bit pixels; use .png or .exr");
-
+    const Backend& b = backend();  // fails before a temporary file exists
+    std::vector<std::uint8_t> bytes;
+    std::vector<std::uint16_t> shorts;
+    const void* pixels = image.pixels.data();
+    if (format == PixelFormat::UInt16) {
+        shorts.resize(image.pixels.size());
+        for (std::size_t i = 0; i < shorts.size(); ++i) shorts[i] = static_cast<std::uint16_t>(quantize(image.pixels[i], format));
+        pixels = shorts.data();
+    } else if (format == PixelFormat::UInt8) {
+        bytes.resize(image.pixels.size());
+        for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<std::uint8_t>(quantize(image.pixels[i], format));
+        pixels = bytes.data();
+    }
     writeAtomically(path, [&](const std::filesystem::path& tmp) {
-        auto out = OIIO::ImageOutput::create(tmp.string());
-        if (!out) fail(path, "no image writer for this file extension: " + OIIO::geterror());
-        OIIO::TypeDesc type = format == PixelFormat::UInt8    ? OIIO::TypeDesc::UINT8
-                              : format == PixelFormat::UInt16 ? OIIO::TypeDesc::UINT16
-                                                              : OIIO::TypeDesc::FLOAT;
-        OIIO::ImageSpec spec(image.width, image.height, image.channels, type);
-        spec.attribute("oiio:UnassociatedAlpha", 1);
-        if (ext == ".exr") spec.attribute("compression", "zip");
-        if (!out->open(tmp.string(), spec)) fail(path, "cannot open the image for writing: " + out->geterror());
-        bool ok;
-        if (format == PixelFormat::Float32) {
-            ok = out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data());
-        } else if (format == PixelFormat::UInt16) {
-            std::vector<std::uint16_t> q(image.pixels.size());
-            for (std::size_t i = 0; i < q.size(); ++i) q[i] = static_cast<std::uint16_t>(quantize(image.pixels[i], format));
-            ok = out->write_image(OIIO::TypeDesc::UINT16, q.data());
-        } else {
-            std::vector<std::uint8_t> q(image.pixels.size());
-            for (std::size_t i = 0; i < q.size(); ++i) q[i] = static_cast<std::uint8_t>(quantize(image.pixels[i], format));
-            ok = out->write_image(OIIO::TypeDesc::UINT8, q.data());
-        }
-        if (!ok) fail(path, "cannot write the image: " + out->geterror());
-        if (!out->close()) fail(path, "cannot finish the image: " + out->geterror());
+        std::string error;
+        if (!b.write(tmp.c_str(), image.width, image.height, image.channels, static_cast<int>(format), pixels, &error))
+            fail(path, error);
     });
 }
 

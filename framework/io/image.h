@@ -1,6 +1,7 @@
 #pragma once
-// The one image I/O layer (OpenImageIO underneath). Pixels are float, row 0 is the top row,
-// channels interleaved. 8- and 16-bit files map to [0,1].
+// The one image I/O layer: OpenImageIO underneath, loaded on first use, and libpng for plain PNGs
+// (io/image.cpp). Pixels are float, row 0 is the top row, channels interleaved. 8- and 16-bit
+// files map to [0,1].
 #include <cstdint>
 #include <filesystem>
 #include <vector>
@@ -34,6 +35,8 @@ PixelFormat defaultFormatFor(const std::filesystem::path& path);
 inline constexpr std::uint64_t kMaxImageValues = std::uint64_t(1) << 28;
 
 Image readImage(const std::filesystem::path& path);
+// readImage through OpenImageIO even for the PNGs libpng decodes (tests compare both).
+Image readImageWithOpenImageIO(const std::filesystem::path& path);
 
 // Quantises to `format` by rounding to nearest (values clamped to [0,1] for integer formats) and
 // writes atomically. The file format follows the extension (.png, .tga, .exr, ...). Alpha is written

@@ -15,6 +15,59 @@ namespace nm::render {
 
 namespace {
 
+// The image's rows bottom-first as 8-bit values, and whether every value was an exact 8-bit level
+// (|quantize(v) / 255 - v| < 1e-6). One pass without library calls: a 1024^2 RGB map takes a few
+// Uploads level 0 and every smaller level down to 1x1, each the 2x2 box average (rounded) of the
+// one above. Made here because Mesa's glGenerateMipmap first compiles a blit shader with LLVM:
+// ~0.1 s of the viewer's start-up on llvmpipe, against a few ms for this.
+template <typename T>
+void uploadWithMipmaps(const gl::Functions& gl, GLint internal, GLenum format, GLenum type, std::vector<T> level,
+                       int w, int h, int c) {
+    for (int lod = 0;; ++lod) {
+        gl.TexImage2D(GL_TEXTURE_2D, lod, internal, w, h, 0, format, type, level.data());
+        if (w == 1 && h == 1) break;
+        const int nw = std::max(1, w / 2), nh = std::max(1, h / 2);
+        std::vector<T> next(static_cast<std::size_t>(nw) * nh * c);
+        for (int y = 0; y < nh; ++y) {
+            const T* row0 = level.data() + static_cast<std::size_t>(std::min(2 * y, h - 1)) * w * c;
+            const T* row1 = level.data() + static_cast<std::size_t>(std::min(2 * y + 1, h - 1)) * w * c;
+            T* out = next.data() + static_cast<std::size_t>(y) * nw * c;
+            for (int x = 0; x < nw; ++x) {
+                const int x0 = std::min(2 * x, w - 1) * c, x1 = std::min(2 * x + 1, w - 1) * c;
+                for (int k = 0; k < c; ++k) {
+                    const unsigned sum = unsigned(row0[x0 + k]) + row0[x1 + k] + row1[x0 + k] + row1[x1 + k];
+                    out[x * c + k] = static_cast<T>((sum + 2) / 4);
+                }
+            }
+        }
+        level = std::move(next);
+        w = nw;
+        h = nh;
+    }
+}
+
+// ms, not the ~70 ms that quantize() per value took, which the viewer's start-up waited for.
+bool exactEightBitRows(const Image& image, std::vector<unsigned char>& bytes) {
+    const int w = image.width, h = image.height;
+    const std::size_t rowValues = static_cast<std::size_t>(w) * image.channels;
+    bytes.resize(image.pixels.size());
+    bool exact = true;
+    for (int y = 0; y < h; ++y) {
+        const float* src = image.at(0, h - 1 - y);
+        unsigned char* dst = bytes.data() + y * rowValues;
+        for (std::size_t i = 0; i < rowValues; ++i) {
+            const float v = src[i];
+            const float clamped = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;  // NaN -> 0, as quantize()
+            // Truncation after + 0.5 is lround for these non-negative values wherever the result is
+            // within 1e-6 of v, i.e. wherever it is kept.
+            const int level = static_cast<int>(clamped * 255.0f + 0.5f);
+            dst[i] = static_cast<unsigned char>(level);
+            exact &= std::abs(static_cast<float>(level) / 255.0f - v) < 1e-6f;
+        }
+    }
+    return exact;
+}
+
 const char* stageName(Stage s) { return s == Stage::Vertex ? "vertex" : "fragment"; }
 
 // A linked program for one variant, with the uniform locations it uses.
@@ -247,21 +300,19 @@ void Renderer::setTexture(const std::string& role, const Image& image) {
     static constexpr GLenum internal16[] = {GL_R16, GL_RG16, GL_RGB16, GL_RGBA16};
     const int w = image.width, h = image.height, c = image.channels;
     // 8-bit when every value is an exact 8-bit level (maps read from 8-bit files), else 16-bit so
-    // baked float maps keep their precision.
-    const bool eightBit = std::all_of(image.pixels.begin(), image.pixels.end(), [](float v) {
-        return std::abs(static_cast<float>(quantize(v, PixelFormat::UInt8)) / 255.0f - v) < 1e-6f;
-    });
-    // GL row 0 is v = 0, the bottom row as displayed, so rows go up bottom-first.
+    // baked float maps keep their precision. GL row 0 is v = 0, the bottom row as displayed, so rows
+    // go up bottom-first.
     const std::size_t rowValues = static_cast<std::size_t>(w) * c;
     std::vector<unsigned char> bytes;
     std::vector<unsigned short> shorts;
-    if (eightBit) bytes.resize(image.pixels.size());
-    else shorts.resize(image.pixels.size());
-    for (int y = 0; y < h; ++y) {
-        const float* src = image.at(0, h - 1 - y);
-        for (std::size_t i = 0; i < rowValues; ++i) {
-            if (eightBit) bytes[y * rowValues + i] = static_cast<unsigned char>(quantize(src[i], PixelFormat::UInt8));
-            else shorts[y * rowValues + i] = static_cast<unsigned short>(quantize(src[i], PixelFormat::UInt16));
+    const bool eightBit = exactEightBitRows(image, bytes);
+    if (!eightBit) {
+        bytes = {};
+        shorts.resize(image.pixels.size());
+        for (int y = 0; y < h; ++y) {
+            const float* src = image.at(0, h - 1 - y);
+            for (std::size_t i = 0; i < rowValues; ++i)
+                shorts[y * rowValues + i] = static_cast<unsigned short>(quantize(src[i], PixelFormat::UInt16));
         }
     }
     impl_->textureChannels[role] = c;
@@ -270,10 +321,9 @@ void Renderer::setTexture(const std::string& role, const Image& image) {
     gl.ActiveTexture(GL_TEXTURE0);
     gl.BindTexture(GL_TEXTURE_2D, texture);
     gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    gl.TexImage2D(GL_TEXTURE_2D, 0, static_cast<GLint>((eightBit ? internal8 : internal16)[c - 1]), w, h, 0,
-                  formats[c - 1], eightBit ? GL_UNSIGNED_BYTE : GL_UNSIGNED_SHORT,
-                  eightBit ? static_cast<const void*>(bytes.data()) : static_cast<const void*>(shorts.data()));
-    gl.GenerateMipmap(GL_TEXTURE_2D);
+    const GLint internal = static_cast<GLint>((eightBit ? internal8 : internal16)[c - 1]);
+    if (eightBit) uploadWithMipmaps(gl, internal, formats[c - 1], GL_UNSIGNED_BYTE, std::move(bytes), w, h, c);
+    else uploadWithMipmaps(gl, internal, formats[c - 1], GL_UNSIGNED_SHORT, std::move(shorts), w, h, c);
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);

@@ -440,6 +440,32 @@ TEST(ViewerWindow, MouseOrbitsPansAndZoomsAndResetRestoresTheView) {
     EXPECT_EQ(differingPixels(shots[5], shots[0]), 0);  // r: back to the first view
 }
 
+TEST(ViewerWindow, LoadPromptLoadsATypedMeshKeepsTheSceneOnABadPathAndCancelsOnEsc) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    const std::string bunny = nm::test::sharedData("models/bunny-low-4800.obj").string();
+    if (!std::filesystem::exists(bunny)) GTEST_SKIP() << "no shared data";
+    // A bad path (its last character typed by mistake and erased), a good one, then text full of
+    // action keys (p screenshot, t tangents, w wireframe, q quit) that Esc throws away.
+    const Session s = runSession(
+        "nmkit view",
+        fmt::format("p l type:/no/such/mesh.objx key:BackSpace Return p l type:{} Return p l type:ptwq key:Escape p q", bunny),
+        viewCommand("--no-overlay"));
+    ASSERT_EQ(s.status, 0) << s.log;
+    for (const std::string& line : {std::string("key l: load: type a mesh"), std::string("key Backspace: load: /no/such/mesh.obj\n"),
+                                   std::string("key Enter: load failed: /no/such/mesh.obj: "),
+                                   fmt::format("key Enter: load: mesh {} loaded (4800 triangles)", bunny),
+                                   std::string("key Esc: load cancelled")})
+        EXPECT_NE(s.log.find(line), std::string::npos) << line << "\n" << s.log;
+    EXPECT_EQ(s.log.find("objx:"), std::string::npos) << s.log;
+    EXPECT_EQ(s.log.find("key q: quit"), s.log.rfind("key q: quit")) << "q typed into the prompt quit:\n" << s.log;
+    std::vector<nm::Image> shots;
+    for (int i = 1; i <= 4; ++i) shots.push_back(nm::readImage(s.dir / fmt::format("nmkit-view-{:03}.png", i)));
+    EXPECT_FALSE(std::filesystem::exists(s.dir / "nmkit-view-005.png")) << "p typed into the prompt took a screenshot";
+    EXPECT_EQ(differingPixels(shots[1], shots[0]), 0);                     // the bad path kept the scene
+    EXPECT_GT(differingPixels(shots[2], shots[1]), kWidth * kHeight / 20);  // the bunny replaced it
+    EXPECT_EQ(differingPixels(shots[3], shots[2]), 0);                     // typed t, w did nothing
+}
+
 // Each demo in a window under Xvfb: tests/demo_smoke.sh, one ctest entry per demo.
 
 TEST(DemoOffscreen, EveryDemoRendersHeadless) {

@@ -1,0 +1,25 @@
+#pragma once
+// The interface between the image layer (io/image.cpp, linked into every program) and its
+// OpenImageIO back end (io/image_oiio.cpp), a module the layer loads with dlopen on first use:
+// OpenImageIO pulls in ~260 shared libraries that take ~0.3 s to load and relocate, which
+// programs that read no image (or only plain PNGs, see image.cpp) should not pay before main.
+// Plain C signatures: no exception crosses the boundary; errors come back as text.
+#include <string>
+
+#include "io/image.h"
+
+extern "C" {
+
+// Reads `path` into `image` (float, row 0 at the top, values in [0,1] for integer files).
+// Returns false with the reason in `error` (without the path).
+using NmkitImageReadFn = bool (*)(const char* path, nm::Image* image, std::string* error);
+// Writes width x height x channels interleaved values of `pixels` (uint8, uint16 or float as
+// `format` = nm::PixelFormat says, already quantised) to `path`, the format following its extension.
+using NmkitImageWriteFn = bool (*)(const char* path, int width, int height, int channels, int format,
+                                   const void* pixels, std::string* error);
+}
+
+namespace nm::image_backend {
+inline constexpr const char* kReadSymbol = "nmkit_image_read";
+inline constexpr const char* kWriteSymbol = "nmkit_image_write";
+}  // namespace nm::image_backend
