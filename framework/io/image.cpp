@@ -9,12 +9,14 @@
 #include <png.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <csetjmp>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,6 +24,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/path_util.h"
+#include "io/exr_header_check.h"
 #include "io/image_backend.h"
 
 namespace nm {
@@ -146,6 +149,24 @@ bool hasPngSignature(std::FILE* file) {
     return png;
 }
 
+// OpenEXR trusts its header's sizes (see exr_header_check.h): check them first, whatever the extension,
+// since OpenImageIO tries every reader on a file its extension's reader rejects.
+void checkHeaderBeforeDecoding(const std::filesystem::path& path) {
+    constexpr std::uint64_t kHeaderBytesChecked = std::uint64_t(4) << 20;
+    std::error_code error;
+    const std::uint64_t fileSize = std::filesystem::file_size(path, error);
+    if (error) fail(path, "cannot read the image: " + error.message());
+    std::ifstream file(path, std::ios::binary);
+    std::vector<std::uint8_t> prefix(std::min<std::uint64_t>(fileSize, 4));
+    if (!file.read(reinterpret_cast<char*>(prefix.data()), static_cast<std::streamsize>(prefix.size())))
+        fail(path, "cannot read the image's first bytes");
+    if (!looksLikeExr(prefix)) return;
+    prefix.resize(std::min(fileSize, kHeaderBytesChecked));
+    if (!file.read(reinterpret_cast<char*>(prefix.data()) + 4, static_cast<std::streamsize>(prefix.size() - 4)))
+        fail(path, "cannot read the image's header");
+    checkExrHeader(prefix, fileSize, path, kMaxImageValues);
+}
+
 }  // namespace
 
 PixelFormat defaultFormatFor(const std::filesystem::path& path) {
@@ -167,6 +188,7 @@ Image readImage(const std::filesystem::path& path) {
 }
 
 Image readImageWithOpenImageIO(const std::filesystem::path& path) {
+    checkHeaderBeforeDecoding(path);
     Image image;
     std::string error;
     if (!backend().read(path.c_str(), &image, &error)) fail(path, error);
