@@ -2,7 +2,9 @@
 # Start-up time of `nmkit view` to its first frame on the bunny scene (bunny-low-4800.obj with its
 # cached 1024x1024 object-space map), in a window under Xvfb. The map is baked once into the cache
 # (not timed). Prints each run and the median of RUNS (default 7); target <= 0.5 s. Wall time on a
-# shared machine follows its load: the CPU time and the load average are printed beside it.
+# shared machine follows its load: the CPU time and the load average are printed beside it. The
+# time before the viewer's static initialisation (exec, dynamic loading; measured as wall minus the
+# viewer's own count) is printed too: OpenImageIO's ~260 libraries once took ~0.27 s of it.
 # Usage: bench/viewer_startup.sh [BUILD_DIR]   (starts its own Xvfb unless DISPLAY is set)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -23,7 +25,7 @@ fi
 
 now_ns() { date +%s%N; }
 runs=${RUNS:-7}
-wall=() internal=() cpu=()
+wall=() internal=() cpu=() before=()
 for i in $(seq "$runs"); do
   start=$(now_ns)
   seen= used= stages=
@@ -44,9 +46,11 @@ for i in $(seq "$runs"); do
   internal+=("$seen")
   cpu_ms=$(echo "$used" | awk '{ printf "%d", ($1 + $2) * 1000 }')
   cpu+=("$cpu_ms")
-  echo "run $i: ${ms} ms from exec to the first-frame line; viewer's count from static init ${seen} s ($stages); whole process ${cpu_ms} ms CPU"
+  before_ms=$(awk -v w="$ms" -v s="$seen" 'BEGIN { printf "%d", w - s * 1000 }')
+  before+=("$before_ms")
+  echo "run $i: ${ms} ms from exec to the first-frame line (${before_ms} ms before static init); viewer's count from static init ${seen} s ($stages); whole process ${cpu_ms} ms CPU"
 done
 median() { printf '%s\n' "$@" | sort -n | sed -n "$(( ($# + 1) / 2 ))p"; }
 echo "viewer start-up to first frame, bunny 4,800 triangles + 1024^2 cached map, 1024x768 window, 4x MSAA:"
-echo "median $(median "${wall[@]}") ms wall (target <= 500 ms), viewer-internal $(median "${internal[@]}") s,"
+echo "median $(median "${wall[@]}") ms wall (target <= 500 ms), of which $(median "${before[@]}") ms before static init; viewer-internal $(median "${internal[@]}") s,"
 echo "whole-process CPU (user+sys, includes exit) $(median "${cpu[@]}") ms; load average now: $(cut -d' ' -f1-3 /proc/loadavg) on $(nproc) cores"

@@ -466,6 +466,60 @@ TEST(ViewerWindow, LoadPromptLoadsATypedMeshKeepsTheSceneOnABadPathAndCancelsOnE
     EXPECT_EQ(differingPixels(shots[3], shots[2]), 0);                     // typed t, w did nothing
 }
 
+// The load prompt without a window: what the char callback and the keys would do.
+TEST(ViewerOffscreen, LoadPromptTypesTextLoadsOnEnterAndKeepsTheSceneOnErrors) {
+    const std::string bunny = nm::test::sharedData("models/bunny-low-4800.obj").string();
+    if (!std::filesystem::exists(bunny)) GTEST_SKIP() << "no shared data";
+    const auto shot = nm::test::scratchDir() / "prompt.png";
+    nm::app::ViewerOptions o;
+    o.width = kWidth;
+    o.height = kHeight;
+    o.samples = 1;
+    o.offscreen = true;
+    o.noOverlay = true;
+    o.screenshot = shot.string();
+    auto type = [](nm::app::Viewer& v, const std::string& text) {
+        for (unsigned char c : text) v.handleChar(c);
+    };
+    testing::internal::CaptureStdout();
+    {
+        nm::app::Viewer viewer(defaultScene(), o);
+        viewer.handleChar('x');  // no prompt open: ignored
+        viewer.handleKey('L');
+        type(viewer, "/no/such/file.png");
+        viewer.handleKey('Q');  // text while the prompt is open, not quit
+        viewer.handleKey(nm::gl::Window::KeyEnter);
+        viewer.handleKey('L');
+        type(viewer, bunny + "zz");
+        viewer.handleKey(nm::gl::Window::KeyBackspace);
+        viewer.handleKey(nm::gl::Window::KeyBackspace);
+        viewer.handleKey(nm::gl::Window::KeyEnter);
+        viewer.handleKey('L');
+        viewer.handleKey(nm::gl::Window::KeyEnter);  // nothing typed
+        viewer.handleKey('L');
+        viewer.handleKey(nm::gl::Window::KeyEscape);  // cancels, does not quit
+        EXPECT_EQ(viewer.run(), 0);
+    }
+    const std::string out = testing::internal::GetCapturedStdout();
+    for (const std::string& line :
+         {std::string("key Enter: load failed: /no/such/file.png: "), fmt::format("key Backspace: load: {}z\n", bunny),
+          fmt::format("key Enter: load: mesh {} loaded (4800 triangles)", bunny),
+          std::string("key Enter: load failed: no path typed"), std::string("key Esc: load cancelled")})
+        EXPECT_NE(out.find(line), std::string::npos) << line << "\n" << out;
+    EXPECT_EQ(out.find("quit"), std::string::npos) << out;
+    EXPECT_NE(out.find("first frame"), std::string::npos) << out;
+    // The frame shows the bunny, not the default scene.
+    nm::app::ViewerOptions plain;
+    plain.noOverlay = true;
+    const nm::Image loaded = nm::readImage(shot);
+    EXPECT_GT(differingPixels(loaded, viewOffscreen("", plain)), kWidth * kHeight / 20);
+    // A loaded mesh keeps the scene's maps and environment, as a dropped one does.
+    nm::app::SceneData bunnyScene = nm::app::loadScene(bunny, {});
+    bunnyScene.maps = defaultScene().maps;
+    bunnyScene.environment = defaultScene().environment;
+    EXPECT_EQ(differingPixels(loaded, viewOffscreen("", plain, &bunnyScene)), 0);
+}
+
 // Each demo in a window under Xvfb: tests/demo_smoke.sh, one ctest entry per demo.
 
 TEST(DemoOffscreen, EveryDemoRendersHeadless) {
