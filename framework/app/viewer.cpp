@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <set>
 #include <sstream>
 #include <utility>
@@ -721,15 +722,41 @@ struct Viewer::Impl {
         }
     }
 
+    // A window (hidden ones wait for show()) or, with --offscreen, an OSMesa buffer.
+    void createContext(bool hidden) {
+        if (options.offscreen) {
+            context = gl::createOffscreenContext(options.width, options.height, options.samples);
+        } else {
+            // Hidden until the scene is there: a scene that fails to load then shows no window at all.
+            auto made = gl::createWindow(options.width, options.height, options.title, options.samples,
+                                         /*visible=*/!hidden);
+            window = made.get();
+            context = std::move(made);
+            window->setSwapInterval(options.noVsync ? 0 : 1);
+        }
+    }
+
     void writeScreenshot(const std::filesystem::path& path) {
         writeImage(path, toRgb(context->readback()));
     }
 };
 
 Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<Impl>()) {
+    impl_->stage("start+scene");
+    impl_->scene = std::move(scene);
+    start(std::move(options), nullptr);
+}
+
+Viewer::Viewer(const std::function<SceneData()>& makeScene, ViewerOptions options) : impl_(std::make_unique<Impl>()) {
+    impl_->stage("start");
+    // Reading the mesh and maps takes about as long as making the context; each waits on its own
+    // (files, the X server, the GL driver's loading), so they overlap.
+    std::future<SceneData> pending = std::async(std::launch::async, makeScene);
+    start(std::move(options), &pending);
+}
+
+void Viewer::start(ViewerOptions options, std::future<SceneData>* pending) {
     Impl& r = *impl_;
-    r.stage("start+scene");
-    r.scene = std::move(scene);
     r.options = std::move(options);
     if (r.options.offscreen && r.options.frames == 0) r.options.frames = 1;
     std::vector<int> scripted;
@@ -738,21 +765,24 @@ Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<
         for (std::string k; in >> k;) scripted.push_back(keyCode(k));
     }
     if (!scripted.empty()) r.options.frames = std::max(r.options.frames, static_cast<int>(scripted.size()) + 1);
-    validate(r.scene.mesh, r.scene.name);
+    if (!pending) validate(r.scene.mesh, r.scene.name);
     if (!r.options.effect.empty()) render::loadEffect(r.effectsDir, r.options.effect);  // a misspelt name fails first
 
-    if (r.options.offscreen) {
-        r.context = gl::createOffscreenContext(r.options.width, r.options.height, r.options.samples);
-    } else {
-        auto window = gl::createWindow(r.options.width, r.options.height, r.options.title, r.options.samples);
-        r.window = window.get();
-        r.context = std::move(window);
-        r.window->setSwapInterval(r.options.noVsync ? 0 : 1);
+    try {
+        r.createContext(pending != nullptr);
+    } catch (const Error&) {
+        if (pending) pending->get();  // a scene that failed to load is the error to report
+        throw;
     }
     r.stage("context");
     r.renderer = std::make_unique<render::Renderer>(*r.context, r.effectsDir);
     r.overlay = std::make_unique<Overlay>(*r.context);
     r.stage("overlay");
+    if (pending) {
+        r.scene = pending->get();  // rethrows what loading threw
+        validate(r.scene.mesh, r.scene.name);
+        r.stage("scene");
+    }
     r.renderer->setMesh(r.scene.mesh);
     for (const auto& [role, image] : r.scene.maps) r.renderer->setTexture(role, image);
     r.renderer->setEnvironment(r.scene.environment ? render::projectIrradiance(*r.scene.environment)
@@ -772,6 +802,10 @@ Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<
     r.features = r.renderer->features();
     r.updateTitle();
     r.stage("shaders");
+    if (pending && r.window) {
+        r.window->show();
+        r.stage("show");
+    }
     r.scriptedKeys = std::move(scripted);
 
     if (r.window) {
@@ -889,7 +923,7 @@ int runViewerMain(int argc, char** argv, const std::string& summary, ViewerOptio
         ArgParser parser(argv[0], summary);
         addViewerOptions(parser, options);
         if (!parser.parse(argc, argv)) return 0;
-        Viewer viewer(makeScene(), options);
+        Viewer viewer(makeScene, options);
         return viewer.run();
     } catch (const Error& e) {
         std::fprintf(stderr, "error: %s\n", e.what());

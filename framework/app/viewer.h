@@ -7,6 +7,7 @@
 // "first frame after S s ..." on stdout. Every key action prints one line starting "key NAME:".
 #include <filesystem>
 #include <functional>
+#include <future>
 #include <map>
 #include <memory>
 #include <optional>
@@ -73,6 +74,9 @@ const std::vector<EffectSlot>& effectSlots();
 class Viewer {
 public:
     Viewer(SceneData scene, ViewerOptions options);
+    // Runs makeScene on a worker thread while the window and its context are made (hidden until the
+    // scene is there); what makeScene throws, the constructor throws.
+    Viewer(const std::function<SceneData()>& makeScene, ViewerOptions options);
     ~Viewer();
     Viewer(const Viewer&) = delete;
     Viewer& operator=(const Viewer&) = delete;
@@ -92,6 +96,7 @@ public:
     void load(const std::vector<std::string>& paths);
 
 private:
+    void start(ViewerOptions options, std::future<SceneData>* pending);
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

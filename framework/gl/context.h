@@ -81,12 +81,16 @@ public:
     virtual bool shouldClose() const = 0;
     virtual void requestClose() = 0;
     virtual void setTitle(const std::string& title) = 0;
+    // Maps a window made hidden (createWindow's `visible`); nothing for a visible one.
+    virtual void show() = 0;
     // 1 = wait for vertical sync on present() (the default), 0 = present at once.
     virtual void setSwapInterval(int interval) = 0;
 };
 
 // Throws nm::Error when there is no display or no suitable context. samples > 1 asks for a
 // multisampled default framebuffer.
-std::unique_ptr<Window> createWindow(int width, int height, const std::string& title, int samples = 1);
+// visible = false makes it hidden until show() (its context works meanwhile).
+std::unique_ptr<Window> createWindow(int width, int height, const std::string& title, int samples = 1,
+                                     bool visible = true);
 
 }  // namespace nm::gl

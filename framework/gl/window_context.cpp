@@ -16,7 +16,7 @@ void* glfwProcAddress(const char* name) { return reinterpret_cast<void*>(glfwGet
 
 class GlfwWindow final : public Window {
 public:
-    GlfwWindow(int width, int height, const std::string& title, int samples) {
+    GlfwWindow(int width, int height, const std::string& title, int samples, bool visible) {
         glfwSetErrorCallback([](int, const char* description) { lastError() = description; });
         if (!glfwInit()) throw Error("window: GLFW could not initialise (no display?): " + lastError());
         glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
@@ -25,6 +25,7 @@ public:
         glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
         glfwWindowHint(GLFW_DEPTH_BITS, 24);
         glfwWindowHint(GLFW_SAMPLES, samples > 1 ? samples : 0);
+        glfwWindowHint(GLFW_VISIBLE, visible ? GLFW_TRUE : GLFW_FALSE);
         window_ = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
         if (!window_) {
             glfwTerminate();
@@ -100,6 +101,7 @@ public:
     bool shouldClose() const override { return glfwWindowShouldClose(window_); }
     void requestClose() override { glfwSetWindowShouldClose(window_, GLFW_TRUE); }
     void setTitle(const std::string& title) override { glfwSetWindowTitle(window_, title.c_str()); }
+    void show() override { glfwShowWindow(window_); }
     void setSwapInterval(int interval) override {
         makeCurrent();
         glfwSwapInterval(interval);
@@ -126,8 +128,8 @@ static_assert(Window::KeyRight == GLFW_KEY_RIGHT && Window::KeyLeft == GLFW_KEY_
 static_assert(Window::MouseLeft == GLFW_MOUSE_BUTTON_LEFT && Window::MouseRight == GLFW_MOUSE_BUTTON_RIGHT &&
               Window::MouseMiddle == GLFW_MOUSE_BUTTON_MIDDLE);
 
-std::unique_ptr<Window> createWindow(int width, int height, const std::string& title, int samples) {
-    return std::make_unique<GlfwWindow>(width, height, title, samples);
+std::unique_ptr<Window> createWindow(int width, int height, const std::string& title, int samples, bool visible) {
+    return std::make_unique<GlfwWindow>(width, height, title, samples, visible);
 }
 
 }  // namespace nm::gl

@@ -32,17 +32,17 @@ int runView(int argc, char** argv) {
 
     std::erase(maps, std::string());
     if (!normalMap.empty()) maps.push_back("normal-map=" + normalMap);
-    nm::app::SceneData scene;
-    if (meshPath.empty()) {
-        scene = nm::app::SceneData::from(nm::render::defaultScene());
+    // Read while the viewer makes its window (nm::app::Viewer's loading constructor).
+    auto makeScene = [meshPath, maps] {
+        if (!meshPath.empty()) return nm::app::loadScene(meshPath, maps);
+        nm::app::SceneData scene = nm::app::SceneData::from(nm::render::defaultScene());
         for (const auto& m : maps) {
             auto [role, path] = nm::app::parseMapArgument(m);
             scene.maps[role] = nm::readImage(path);
         }
-    } else {
-        scene = nm::app::loadScene(meshPath, maps);
-    }
-    nm::app::Viewer viewer(std::move(scene), options);
+        return scene;
+    };
+    nm::app::Viewer viewer(makeScene, options);
     return viewer.run();
 }
 
