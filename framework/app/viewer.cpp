@@ -42,6 +42,7 @@ const glm::vec3 kBackgrounds[] = {render::Lighting{}.background, {0.0f, 0.0f, 0.
 
 // The tangent-space effects' feature for a per-pixel frame (effects/README.md).
 constexpr const char* kPerPixelFrame = "PER_PIXEL_TBN";
+constexpr const char* kMikkTSpace = "MIKKTSPACE";
 // Made by the subsurface passes each frame, not a map of the scene.
 constexpr const char* kSubsurfaceLight = "subsurface-vertex-light";
 
@@ -63,6 +64,7 @@ constexpr const char* kHelp =
     "n        normals\n"
     "t        tangents (red) binormals (green)\n"
     "c        light to tangent space on/off\n"
+    "m        MikkTSpace decode on/off\n"
     "arrows   move the light\n"
     "f        light follows the viewer on/off\n"
     "b        background\n"
@@ -111,6 +113,7 @@ SceneData SceneData::from(render::Scene scene) {
     for (const auto& [role, image] : maps)
         if (*image) d.maps[role] = std::move(**image);
     d.environment = std::move(scene.environment);
+    d.tangents = scene.tangents;
     d.yawDeg = scene.defaultYawDeg;
     d.pitchDeg = scene.defaultPitchDeg;
     return d;
@@ -153,6 +156,7 @@ SceneData loadScene(const std::string& meshPath, const std::vector<std::string>&
     SceneData scene;
     scene.name = meshPath;
     scene.mesh = readMesh(meshPath);
+    scene.tangents = conventionForFile(meshPath);
     if (!scene.mesh.hasNormals()) computeSmoothNormals(scene.mesh);  // per-vertex lighting needs them
     for (const auto& m : maps) {
         auto [role, path] = parseMapArgument(m);
@@ -174,6 +178,13 @@ void addViewerOptions(ArgParser& p, ViewerOptions& o) {
         })
         .option("--screenshot", "OUT", "write the last frame of a scripted run (else the first) to an image",
                 [&](const std::string& v) { o.screenshot = v; })
+        .option("--tangents", "auto|nmkit|mikktspace",
+                "tangent convention of the mesh (frames computed in it when it has none); mikktspace decodes\n"
+                "tangent-space maps exactly as MikkTSpace does; auto (default): mikktspace for glTF, else nmkit",
+                [&](const std::string& v) {
+                    parseTangentConvention("--tangents", v, true);
+                    o.tangents = v;
+                })
         .flag("--offscreen", "render offscreen (OSMesa, no window, no input); implies --frames 1", &o.offscreen)
         .flag("--split", "start in split screen (gouraud left, normal mapped right)", &o.split)
         .flag("--tight", "frame the first view tightly, exactly like nmkit render", &o.tight);
@@ -331,7 +342,7 @@ struct Viewer::Impl {
         for (auto a : description(name).attributesFor(variant))
             if ((a == render::Attribute::Tangent || a == render::Attribute::Binormal) && !scene.mesh.hasTangentFrames() &&
                 scene.mesh.hasUvs()) {
-                computeTangentFrames(scene.mesh);
+                computeTangents(scene.mesh, scene.tangents);
                 setMesh();
                 say(fmt::format("tangent frames computed ({} vertices)", scene.mesh.vertexCount()));
             }
@@ -405,7 +416,8 @@ struct Viewer::Impl {
     // As render::Scene::defaultEffect(): object space with an object-space map, else tangent space
     // with a tangent-space map, else Gouraud.
     std::string bestEffect() const {
-        for (const char* name : {"object-space", "tangent-space"})
+        const bool mikk = scene.tangents == TangentConvention::MikkTSpace;  // its decode is per pixel
+        for (const char* name : {"object-space", mikk ? "tangent-space-pixel" : "tangent-space"})
             if (missingFor(name).empty()) return name;
         return "gouraud";
     }
@@ -468,7 +480,7 @@ struct Viewer::Impl {
                 tangents = !tangents;
                 if (tangents && !scene.mesh.hasTangentFrames()) {
                     if (scene.mesh.hasUvs()) {
-                        computeTangentFrames(scene.mesh);
+                        computeTangents(scene.mesh, scene.tangents);
                         setMesh();
                     } else {
                         say(fmt::format("{}: the mesh has no uvs, so no tangent frames; tangents off", prefix));
@@ -500,6 +512,22 @@ struct Viewer::Impl {
             case Window::KeyRight: moveLight(10, 0); say(prefix + ": light right"); break;
             case Window::KeyUp: moveLight(0, 10); say(prefix + ": light up"); break;
             case Window::KeyDown: moveLight(0, -10); say(prefix + ": light down"); break;
+            case 'M': {
+                // The exact MikkTSpace decode against the renormalised per-pixel frame, on the same map.
+                const auto& declared = description(effect).features;
+                if (std::none_of(declared.begin(), declared.end(), [](const auto& f) { return f.name == kMikkTSpace; })) {
+                    say(fmt::format("{}: effect {} has no MikkTSpace decode (the per-pixel frame effects have)", prefix, effect));
+                    break;
+                }
+                std::set<std::string> next = features;
+                const bool on = next.count(kMikkTSpace) == 0;
+                if (on) next.insert(kMikkTSpace);
+                else next.erase(kMikkTSpace);
+                useEffect(effect, &next);
+                features = renderer->features();
+                say(fmt::format("{}: MikkTSpace decode {} ({} {})", prefix, onOff(on), kMikkTSpace, onOff(on)));
+                break;
+            }
             case 'F':
                 followLight = !followLight;
                 if (!followLight) lightWorld = glm::transpose(glm::mat3(camera.view())) * lighting.toLightView;
@@ -628,6 +656,7 @@ struct Viewer::Impl {
                 loaded.maps = std::move(scene.maps);
                 scene = std::move(loaded);
                 missing.clear();
+                renderer->setTangentConvention(scene.tangents);
                 setMesh();
                 frameView();
                 message = fmt::format("mesh {} loaded ({} triangles)", text, scene.mesh.triangleCount());
@@ -758,6 +787,8 @@ Viewer::Viewer(const std::function<SceneData()>& makeScene, ViewerOptions option
 void Viewer::start(ViewerOptions options, std::future<SceneData>* pending) {
     Impl& r = *impl_;
     r.options = std::move(options);
+    bool tangentsAuto = false;
+    const TangentConvention asked = parseTangentConvention("--tangents", r.options.tangents, true, &tangentsAuto);
     if (r.options.offscreen && r.options.frames == 0) r.options.frames = 1;
     std::vector<int> scripted;
     {
@@ -783,7 +814,10 @@ void Viewer::start(ViewerOptions options, std::future<SceneData>* pending) {
         validate(r.scene.mesh, r.scene.name);
         r.stage("scene");
     }
+    // Frames the mesh carries are taken to follow the asked convention; missing ones are made in it.
+    if (!tangentsAuto) r.scene.tangents = asked;
     r.renderer->setMesh(r.scene.mesh);
+    r.renderer->setTangentConvention(r.scene.tangents);
     for (const auto& [role, image] : r.scene.maps) r.renderer->setTexture(role, image);
     r.renderer->setEnvironment(r.scene.environment ? render::projectIrradiance(*r.scene.environment)
                                                    : render::proceduralSkyIrradiance());
