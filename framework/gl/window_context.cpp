@@ -16,7 +16,7 @@ void* glfwProcAddress(const char* name) { return reinterpret_cast<void*>(glfwGet
 
 class GlfwWindow final : public Window {
 public:
-    GlfwWindow(int width, int height, const std::string& title, int samples) {
+    GlfwWindow(int width, int height, const std::string& title, int samples, bool visible) {
         glfwSetErrorCallback([](int, const char* description) { lastError() = description; });
         if (!glfwInit()) throw Error("window: GLFW could not initialise (no display?): " + lastError());
         glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
@@ -25,6 +25,7 @@ public:
         glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
         glfwWindowHint(GLFW_DEPTH_BITS, 24);
         glfwWindowHint(GLFW_SAMPLES, samples > 1 ? samples : 0);
+        glfwWindowHint(GLFW_VISIBLE, visible ? GLFW_TRUE : GLFW_FALSE);
         window_ = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
         if (!window_) {
             glfwTerminate();
@@ -36,7 +37,13 @@ public:
         initFunctions(glfwProcAddress, "window (GLFW)");
         glfwSetKeyCallback(window_, [](GLFWwindow* w, int key, int, int action, int) {
             auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
-            if (action == GLFW_PRESS && self->callbacks_.onKey) self->callbacks_.onKey(key);
+            // Backspace repeats while held (text entry); every other key acts once per press.
+            const bool acts = action == GLFW_PRESS || (action == GLFW_REPEAT && key == GLFW_KEY_BACKSPACE);
+            if (acts && self->callbacks_.onKey) self->callbacks_.onKey(key);
+        });
+        glfwSetCharCallback(window_, [](GLFWwindow* w, unsigned codepoint) {
+            auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
+            if (self->callbacks_.onChar) self->callbacks_.onChar(codepoint);
         });
         glfwSetCursorPosCallback(window_, [](GLFWwindow* w, double x, double y) {
             auto* self = static_cast<GlfwWindow*>(glfwGetWindowUserPointer(w));
@@ -94,6 +101,7 @@ public:
     bool shouldClose() const override { return glfwWindowShouldClose(window_); }
     void requestClose() override { glfwSetWindowShouldClose(window_, GLFW_TRUE); }
     void setTitle(const std::string& title) override { glfwSetWindowTitle(window_, title.c_str()); }
+    void show() override { glfwShowWindow(window_); }
     void setSwapInterval(int interval) override {
         makeCurrent();
         glfwSwapInterval(interval);
@@ -113,13 +121,15 @@ private:
 }  // namespace
 
 static_assert(Window::KeyEscape == GLFW_KEY_ESCAPE && Window::KeyF1 == GLFW_KEY_F1);
+static_assert(Window::KeyEnter == GLFW_KEY_ENTER && Window::KeyBackspace == GLFW_KEY_BACKSPACE &&
+              Window::KeyKeypadEnter == GLFW_KEY_KP_ENTER);
 static_assert(Window::KeyRight == GLFW_KEY_RIGHT && Window::KeyLeft == GLFW_KEY_LEFT && Window::KeyDown == GLFW_KEY_DOWN &&
               Window::KeyUp == GLFW_KEY_UP);
 static_assert(Window::MouseLeft == GLFW_MOUSE_BUTTON_LEFT && Window::MouseRight == GLFW_MOUSE_BUTTON_RIGHT &&
               Window::MouseMiddle == GLFW_MOUSE_BUTTON_MIDDLE);
 
-std::unique_ptr<Window> createWindow(int width, int height, const std::string& title, int samples) {
-    return std::make_unique<GlfwWindow>(width, height, title, samples);
+std::unique_ptr<Window> createWindow(int width, int height, const std::string& title, int samples, bool visible) {
+    return std::make_unique<GlfwWindow>(width, height, title, samples, visible);
 }
 
 }  // namespace nm::gl

@@ -19,8 +19,8 @@ int runView(int argc, char** argv) {
                          "Show a mesh and its maps in a window (default: the built-in procedural scene).\n"
                          "Maps are ROLE=IMAGE (roles as effects/*.effect declare them) or IMAGE for the normal-map role.\n"
                          "Keys: 1-9 effects, a lit/map/vertex-lit, s split, w wireframe, n normals, t tangents,\n"
-                         "b background, c light conversion, m MikkTSpace decode, arrows/f light, r reset, p screenshot,\n"
-                         "h/F1 help, q/Esc quit.\n"
+                         "b background, c light conversion, m MikkTSpace decode, arrows/f light, r reset,\n"
+                         "l load (type a path), p screenshot, h/F1 help, q/Esc quit.\n"
                          "Mouse: left drag orbit, middle drag pan, right drag or wheel zoom.");
     parser.positional("MESH", "mesh file (default: the built-in procedural scene)", &meshPath, false);
     for (std::size_t i = 0; i < maps.size(); ++i)
@@ -32,10 +32,11 @@ int runView(int argc, char** argv) {
 
     std::erase(maps, std::string());
     if (!normalMap.empty()) maps.push_back("normal-map=" + normalMap);
-    nm::app::SceneData scene;
-    if (meshPath.empty()) {
-        scene = nm::app::SceneData::from(nm::render::defaultScene());
-        if (options.tangents == "mikktspace") {  // the built-in frames are nmkit's: made anew when read
+    // Read while the viewer makes its window (nm::app::Viewer's loading constructor).
+    auto makeScene = [meshPath, maps, tangents = options.tangents] {
+        if (!meshPath.empty()) return nm::app::loadScene(meshPath, maps);
+        nm::app::SceneData scene = nm::app::SceneData::from(nm::render::defaultScene());
+        if (tangents == "mikktspace") {  // the built-in frames are nmkit's: made anew when read
             scene.mesh.tangents.clear();
             scene.mesh.binormals.clear();
         }
@@ -43,10 +44,9 @@ int runView(int argc, char** argv) {
             auto [role, path] = nm::app::parseMapArgument(m);
             scene.maps[role] = nm::readImage(path);
         }
-    } else {
-        scene = nm::app::loadScene(meshPath, maps);
-    }
-    nm::app::Viewer viewer(std::move(scene), options);
+        return scene;
+    };
+    nm::app::Viewer viewer(makeScene, options);
     return viewer.run();
 }
 
