@@ -90,7 +90,6 @@ bool readPlainPng(std::FILE* file, Image& image) {
     if (!png) return false;
     png_infop info = png_create_info_struct(png);
     std::vector<png_bytep> rows;
-    std::vector<std::uint16_t> wide;
     volatile bool ok = false;
     if (info && setjmp(png_jmpbuf(png)) == 0) {
         png_init_io(png, file);
