@@ -7,6 +7,7 @@
 // "first frame after S s ..." on stdout. Every key action prints one line starting "key NAME:".
 #include <filesystem>
 #include <functional>
+#include <future>
 #include <map>
 #include <memory>
 #include <optional>
@@ -77,6 +78,9 @@ const std::vector<EffectSlot>& effectSlots();
 class Viewer {
 public:
     Viewer(SceneData scene, ViewerOptions options);
+    // Runs makeScene on a worker thread while the window and its context are made (hidden until the
+    // scene is there); what makeScene throws, the constructor throws.
+    Viewer(const std::function<SceneData()>& makeScene, ViewerOptions options);
     ~Viewer();
     Viewer(const Viewer&) = delete;
     Viewer& operator=(const Viewer&) = delete;
@@ -84,12 +88,19 @@ public:
     // Runs the loop until quit or the scripted frames are done; returns the exit status.
     int run();
     // One key action (GLFW key codes: 'A'..'Z', '0'..'9', gl::Window::Key*). Prints one line.
+    // While the load prompt ('l') is open, Backspace, Enter (loads) and Esc (cancels) edit it and
+    // other keys do nothing: their text arrives through handleChar.
     void handleKey(int key);
-    // What dropping files on the window does: meshes replace the mesh, images ([ROLE=]PATH) set a map.
-    // Errors are printed ("drop: error: ..."), not thrown.
+    // A typed character (Unicode code point), as the window's char callback gives it: text for the
+    // load prompt when it is open, else ignored.
+    void handleChar(unsigned codepoint);
+    // What dropping files on the window does: meshes replace the mesh, images ([ROLE=]PATH) set a map
+    // (as Enter in the load prompt does). Errors are printed ("drop: error: ..."), not thrown; the
+    // scene stays as it was.
     void load(const std::vector<std::string>& paths);
 
 private:
+    void start(ViewerOptions options, std::future<SceneData>* pending);
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

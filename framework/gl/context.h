@@ -56,6 +56,9 @@ class Window : public Context {
 public:
     struct Callbacks {
         std::function<void(int key)> onKey;                       // GLFW key code (ASCII for letters/digits)
+        // A typed character (Unicode code point, after the keyboard layout), for text entry; it
+        // follows the onKey of the same key press.
+        std::function<void(unsigned codepoint)> onChar;
         std::function<void(double dx, double dy)> onDrag;         // pointer motion with the left button held
         // Pointer motion with any button held (MouseLeft/Middle/Right); called besides onDrag.
         std::function<void(int button, double dx, double dy)> onButtonDrag;
@@ -66,6 +69,7 @@ public:
     };
     // GLFW's codes, so callers need no GLFW header.
     static constexpr int KeyEscape = 256;  // GLFW_KEY_ESCAPE
+    static constexpr int KeyEnter = 257, KeyBackspace = 259, KeyKeypadEnter = 335;
     static constexpr int KeyRight = 262, KeyLeft = 263, KeyDown = 264, KeyUp = 265;
     static constexpr int KeyF1 = 290;
     static constexpr int MouseLeft = 0, MouseRight = 1, MouseMiddle = 2;
@@ -77,12 +81,16 @@ public:
     virtual bool shouldClose() const = 0;
     virtual void requestClose() = 0;
     virtual void setTitle(const std::string& title) = 0;
+    // Maps a window made hidden (createWindow's `visible`); nothing for a visible one.
+    virtual void show() = 0;
     // 1 = wait for vertical sync on present() (the default), 0 = present at once.
     virtual void setSwapInterval(int interval) = 0;
 };
 
 // Throws nm::Error when there is no display or no suitable context. samples > 1 asks for a
 // multisampled default framebuffer.
-std::unique_ptr<Window> createWindow(int width, int height, const std::string& title, int samples = 1);
+// visible = false makes it hidden until show() (its context works meanwhile).
+std::unique_ptr<Window> createWindow(int width, int height, const std::string& title, int samples = 1,
+                                     bool visible = true);
 
 }  // namespace nm::gl

@@ -440,6 +440,86 @@ TEST(ViewerWindow, MouseOrbitsPansAndZoomsAndResetRestoresTheView) {
     EXPECT_EQ(differingPixels(shots[5], shots[0]), 0);  // r: back to the first view
 }
 
+TEST(ViewerWindow, LoadPromptLoadsATypedMeshKeepsTheSceneOnABadPathAndCancelsOnEsc) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    const std::string bunny = nm::test::sharedData("models/bunny-low-4800.obj").string();
+    if (!std::filesystem::exists(bunny)) GTEST_SKIP() << "no shared data";
+    // A bad path (its last character typed by mistake and erased), a good one, then text full of
+    // action keys (p screenshot, t tangents, w wireframe, q quit) that Esc throws away.
+    const Session s = runSession(
+        "nmkit view",
+        fmt::format("p l type:/no/such/mesh.objx key:BackSpace Return p l type:{} Return p l type:ptwq key:Escape p q", bunny),
+        viewCommand("--no-overlay"));
+    ASSERT_EQ(s.status, 0) << s.log;
+    for (const std::string& line : {std::string("key l: load: type a mesh"), std::string("key Backspace: load: /no/such/mesh.obj\n"),
+                                   std::string("key Enter: load failed: /no/such/mesh.obj: "),
+                                   fmt::format("key Enter: load: mesh {} loaded (4800 triangles)", bunny),
+                                   std::string("key Esc: load cancelled")})
+        EXPECT_NE(s.log.find(line), std::string::npos) << line << "\n" << s.log;
+    EXPECT_EQ(s.log.find("objx:"), std::string::npos) << s.log;
+    EXPECT_EQ(s.log.find("key q: quit"), s.log.rfind("key q: quit")) << "q typed into the prompt quit:\n" << s.log;
+    std::vector<nm::Image> shots;
+    for (int i = 1; i <= 4; ++i) shots.push_back(nm::readImage(s.dir / fmt::format("nmkit-view-{:03}.png", i)));
+    EXPECT_FALSE(std::filesystem::exists(s.dir / "nmkit-view-005.png")) << "p typed into the prompt took a screenshot";
+    EXPECT_EQ(differingPixels(shots[1], shots[0]), 0);                     // the bad path kept the scene
+    EXPECT_GT(differingPixels(shots[2], shots[1]), kWidth * kHeight / 20);  // the bunny replaced it
+    EXPECT_EQ(differingPixels(shots[3], shots[2]), 0);                     // typed t, w did nothing
+}
+
+// The load prompt without a window: what the char callback and the keys would do.
+TEST(ViewerOffscreen, LoadPromptTypesTextLoadsOnEnterAndKeepsTheSceneOnErrors) {
+    const std::string bunny = nm::test::sharedData("models/bunny-low-4800.obj").string();
+    if (!std::filesystem::exists(bunny)) GTEST_SKIP() << "no shared data";
+    const auto shot = nm::test::scratchDir() / "prompt.png";
+    nm::app::ViewerOptions o;
+    o.width = kWidth;
+    o.height = kHeight;
+    o.samples = 1;
+    o.offscreen = true;
+    o.noOverlay = true;
+    o.screenshot = shot.string();
+    auto type = [](nm::app::Viewer& v, const std::string& text) {
+        for (unsigned char c : text) v.handleChar(c);
+    };
+    testing::internal::CaptureStdout();
+    {
+        nm::app::Viewer viewer(defaultScene(), o);
+        viewer.handleChar('x');  // no prompt open: ignored
+        viewer.handleKey('L');
+        type(viewer, "/no/such/file.png");
+        viewer.handleKey('Q');  // text while the prompt is open, not quit
+        viewer.handleKey(nm::gl::Window::KeyEnter);
+        viewer.handleKey('L');
+        type(viewer, bunny + "zz");
+        viewer.handleKey(nm::gl::Window::KeyBackspace);
+        viewer.handleKey(nm::gl::Window::KeyBackspace);
+        viewer.handleKey(nm::gl::Window::KeyEnter);
+        viewer.handleKey('L');
+        viewer.handleKey(nm::gl::Window::KeyEnter);  // nothing typed
+        viewer.handleKey('L');
+        viewer.handleKey(nm::gl::Window::KeyEscape);  // cancels, does not quit
+        EXPECT_EQ(viewer.run(), 0);
+    }
+    const std::string out = testing::internal::GetCapturedStdout();
+    for (const std::string& line :
+         {std::string("key Enter: load failed: /no/such/file.png: "), fmt::format("key Backspace: load: {}z\n", bunny),
+          fmt::format("key Enter: load: mesh {} loaded (4800 triangles)", bunny),
+          std::string("key Enter: load failed: no path typed"), std::string("key Esc: load cancelled")})
+        EXPECT_NE(out.find(line), std::string::npos) << line << "\n" << out;
+    EXPECT_EQ(out.find("quit"), std::string::npos) << out;
+    EXPECT_NE(out.find("first frame"), std::string::npos) << out;
+    // The frame shows the bunny, not the default scene.
+    nm::app::ViewerOptions plain;
+    plain.noOverlay = true;
+    const nm::Image loaded = nm::readImage(shot);
+    EXPECT_GT(differingPixels(loaded, viewOffscreen("", plain)), kWidth * kHeight / 20);
+    // A loaded mesh keeps the scene's maps and environment, as a dropped one does.
+    nm::app::SceneData bunnyScene = nm::app::loadScene(bunny, {});
+    bunnyScene.maps = defaultScene().maps;
+    bunnyScene.environment = defaultScene().environment;
+    EXPECT_EQ(differingPixels(loaded, viewOffscreen("", plain, &bunnyScene)), 0);
+}
+
 // Each demo in a window under Xvfb: tests/demo_smoke.sh, one ctest entry per demo.
 
 TEST(DemoOffscreen, EveryDemoRendersHeadless) {
