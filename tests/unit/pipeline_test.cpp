@@ -1,5 +1,3 @@
-#include <cstdlib>
-#include <fstream>
 
 #include <gtest/gtest.h>
 
@@ -7,16 +5,17 @@
 #include "io/image.h"
 #include "io/mesh_io.h"
 #include "support/procedural.h"
+#include "support/run_tool.h"
 #include "support/test_data.h"
 
 TEST(Pipeline, HighPolySphereBecomesAGltfAssetWithMaps) {
     auto dir = nm::test::scratchDir();
     nm::writeMesh(dir / "high.ply", nm::test::uvSphere(64, 32, false));
-    const std::string command = std::string(NMKIT_BIN_DIR) + "/nmkit pipeline " + (dir / "high.ply").string() +
-                                " -o " + (dir / "ball.gltf").string() +
-                                " --triangles 300 --size 128 --padding 2 --occlusion 8 --bent --json > " +
-                                (dir / "timings.json").string();
-    ASSERT_EQ(std::system(command.c_str()), 0);
+    const auto run = nm::test::runNmkit("pipeline " + nm::test::quote(dir / "high.ply") + " -o " +
+                                            nm::test::quote(dir / "ball.gltf") +
+                                            " --triangles 300 --size 128 --padding 2 --occlusion 8 --bent --json",
+                                        dir);
+    ASSERT_EQ(run.status, 0) << run.output();
     nm::GltfMaterialMaps maps;
     const nm::Mesh asset = nm::readGltf(dir / "ball.gltf", &maps);
     EXPECT_LE(asset.triangleCount(), 300u);
@@ -40,8 +39,7 @@ TEST(Pipeline, HighPolySphereBecomesAGltfAssetWithMaps) {
             ++covered;
         }
     EXPECT_GT(blue / covered, 0.95);
-    std::ifstream timings(dir / "timings.json");
-    const std::string json{std::istreambuf_iterator<char>(timings), {}};
+    const std::string& json = run.stdoutText;
     for (const char* stage : {"\"simplify\"", "\"unwrap\"", "\"bake\"", "\"export\"", "\"total\""})
         EXPECT_NE(json.find(stage), std::string::npos) << json;
 }

@@ -2,7 +2,6 @@
 // effect-file errors naming file and line, and clean failures for bad inputs.
 #include <cstdlib>
 #include <fstream>
-#include <sys/wait.h>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -445,21 +444,18 @@ TEST(RenderCli, RendersTheDefaultScene) {
 }
 
 // The window path: same loader, same renderer, driven through Xvfb and xdotool.
-namespace {
-
-bool haveXvfb() { return std::system("command -v xvfb-run >/dev/null && command -v xdotool >/dev/null") == 0; }
-
-}  // namespace
+using nm::test::haveXvfb;
 
 TEST(RenderWindow, FirstFrameMatchesTheOffscreenRender) {
     if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
     auto dir = nm::test::scratchDir();
     const auto shot = dir / "window.png";
-    const std::string command = fmt::format(
-        "timeout 60 xvfb-run -a -s '-screen 0 640x480x24' '{}/nmkit' view --size {}x{} --samples 1 --no-overlay --frames 1 --screenshot '{}' "
-        "> '{}' 2>&1",
-        NMKIT_BIN_DIR, kWidth, kHeight, shot.string(), (dir / "log.txt").string());
-    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+    const auto run = nm::test::runCommand(
+        fmt::format("timeout 60 xvfb-run -a -s '-screen 0 640x480x24' '{}/nmkit' view --size {}x{} --samples 1 "
+                    "--no-overlay --frames 1 --screenshot {}",
+                    NMKIT_BIN_DIR, kWidth, kHeight, nm::test::quote(shot)),
+        dir);
+    ASSERT_EQ(run.status, 0) << run.output();
     const nm::Image window = nm::readImage(shot);
     // The viewer frames the bounding sphere (orbit-safe), so render the offscreen twin the same way.
     // Without multisampling: Xvfb may offer no multisampled visual.
@@ -484,14 +480,12 @@ TEST(RenderWindow, FirstFrameMatchesTheOffscreenRender) {
 TEST(RenderWindow, KeysSwitchEffectsAndQuit) {
     if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
     auto dir = nm::test::scratchDir();
-    const auto log = dir / "log.txt";
-    const std::string command =
-        fmt::format("timeout 60 xvfb-run -a -s '-screen 0 640x480x24' bash '{}/view_keys.sh' '{}/nmkit' > '{}' 2>&1",
-                    NMKIT_TESTS_DIR, NMKIT_BIN_DIR, log.string());
-    const int status = std::system(command.c_str());
-    std::ifstream in(log);
-    const std::string text((std::istreambuf_iterator<char>(in)), {});
-    ASSERT_EQ(status, 0) << text;
+    const auto run = nm::test::runCommand(
+        fmt::format("timeout 60 xvfb-run -a -s '-screen 0 640x480x24' bash '{}/view_keys.sh' '{}/nmkit'", NMKIT_TESTS_DIR,
+                    NMKIT_BIN_DIR),
+        dir);
+    const std::string text = run.output();
+    ASSERT_EQ(run.status, 0) << text;
     EXPECT_NE(text.find("first frame"), std::string::npos) << text;
     const auto one = text.find("key 1: effect gouraud"), two = text.find("key 2: effect object-space"),
                quit = text.find("key q: quit");

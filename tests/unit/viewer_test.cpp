@@ -2,11 +2,8 @@
 // split screen, map view, equality with the renderer) and in a window under Xvfb (xdotool keys,
 // screenshots against `nmkit render`, quitting), and every demo headless (tests/demo_smoke.sh
 // runs each demo in a window).
-#include <cstdlib>
-#include <fstream>
 #include <regex>
 #include <set>
-#include <sys/wait.h>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -21,6 +18,7 @@
 #include "render/renderer.h"
 #include "render/scene.h"
 #include "support/image_compare.h"
+#include "support/run_tool.h"
 #include "support/test_data.h"
 
 namespace {
@@ -29,10 +27,8 @@ using nm::app::BitmapFont;
 
 constexpr int kWidth = 160, kHeight = 120;
 
-std::string readText(const std::filesystem::path& p) {
-    std::ifstream in(p);
-    return std::string((std::istreambuf_iterator<char>(in)), {});
-}
+using nm::test::haveXvfb;
+using nm::test::readText;
 
 nm::Image rgbOf(const nm::Image& rgba) {
     nm::Image rgb(rgba.width, rgba.height, 3);
@@ -323,10 +319,6 @@ TEST(ViewerOffscreen, DroppedMeshesAndMapsAreLoadedAndBadFilesOnlyReported) {
 // Under Xvfb: the window, xdotool keys and the 'p' screenshots.
 namespace {
 
-bool haveXvfb() {
-    return std::system("command -v xvfb-run >/dev/null && command -v xdotool >/dev/null") == 0;
-}
-
 struct Session {
     int status;
     std::string log;
@@ -338,13 +330,13 @@ Session runSession(const std::string& title, const std::string& keys, const std:
     Session s;
     s.dir = nm::test::scratchDir();
     const auto log = s.dir / "log.txt";
-    const std::string line = fmt::format(
-        "cd '{}' && timeout 240 xvfb-run -a -s '-screen 0 640x480x24' bash '{}/viewer_session.sh' '{}' '{}' '{}' {} "
-        "> '{}' 2>&1",
-        s.dir.string(), NMKIT_TESTS_DIR, log.string(), title, keys, command, (s.dir / "session.txt").string());
-    const int raw = std::system(line.c_str());
-    s.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    s.log = readText(log) + readText(s.dir / "session.txt");
+    const auto run = nm::test::runCommand(
+        fmt::format("cd '{}' && timeout 240 xvfb-run -a -s '-screen 0 640x480x24' bash '{}/viewer_session.sh' '{}' '{}' "
+                    "'{}' {}",
+                    s.dir.string(), NMKIT_TESTS_DIR, log.string(), title, keys, command),
+        s.dir);
+    s.status = run.status;
+    s.log = readText(log) + run.output();
     return s;
 }
 
@@ -402,9 +394,10 @@ TEST(ViewerWindow, ScreenshotOfEachModeMatchesTheOffscreenRender) {
     for (const std::string effect : {"gouraud", "object-space"}) {
         const auto mine = s.dir / fmt::format("nmkit-view-{:03}.png", ++shot);
         const auto theirs = s.dir / (effect + ".png");
-        const std::string render = fmt::format("'{}/nmkit' render --effect {} --size {}x{} --samples 1 -o '{}' >/dev/null",
-                                               NMKIT_BIN_DIR, effect, kWidth, kHeight, theirs.string());
-        ASSERT_EQ(std::system(render.c_str()), 0) << render;
+        const auto render = nm::test::runNmkit(fmt::format("render --effect {} --size {}x{} --samples 1 -o {}", effect,
+                                                           kWidth, kHeight, nm::test::quote(theirs)),
+                                               s.dir);
+        ASSERT_EQ(render.status, 0) << render.output();
         const auto d = nm::test::compareImages(nm::readImage(mine), nm::readImage(theirs), tolerance);
         EXPECT_TRUE(d.sameShape);
         EXPECT_LE(d.overFraction, tolerance.maxOverFraction) << effect << ": " << d.summary();
@@ -530,10 +523,11 @@ TEST(DemoOffscreen, EveryDemoRendersHeadless) {
         ++demos;
         const auto dir = nm::test::scratchDir();
         const auto shot = dir / "shot.png";
-        const std::string command = fmt::format("'{}' --offscreen --frames 2 --size {}x{} --samples 1 --screenshot '{}' > '{}' 2>&1",
-                                                entry.path().string(), kWidth, kHeight, shot.string(),
-                                                (dir / "log.txt").string());
-        EXPECT_EQ(std::system(command.c_str()), 0) << name << ": " << readText(dir / "log.txt");
+        const auto run = nm::test::runCommand(fmt::format("{} --offscreen --frames 2 --size {}x{} --samples 1 --screenshot {}",
+                                                          nm::test::quote(entry.path()), kWidth, kHeight,
+                                                          nm::test::quote(shot)),
+                                              dir);
+        EXPECT_EQ(run.status, 0) << name << ": " << run.output();
         ASSERT_TRUE(std::filesystem::exists(shot)) << name;
         const nm::Image image = nm::readImage(shot);
         EXPECT_EQ(image.height, kHeight);
