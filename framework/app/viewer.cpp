@@ -156,7 +156,7 @@ SceneData loadScene(const std::string& meshPath, const std::vector<std::string>&
     SceneData scene;
     scene.name = meshPath;
     scene.mesh = readMesh(meshPath);
-    scene.tangents = conventionForFile(meshPath);
+    scene.tangents = conventionFor(scene.mesh, meshPath);
     if (!scene.mesh.hasNormals()) computeSmoothNormals(scene.mesh);  // per-vertex lighting needs them
     for (const auto& m : maps) {
         auto [role, path] = parseMapArgument(m);

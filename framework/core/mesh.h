@@ -16,6 +16,9 @@ struct Bounds {
     float radius() const { return 0.5f * glm::length(max - min); }
 };
 
+// Which convention a mesh's tangent frames follow (see geometry/tangent_convention.h).
+enum class TangentConvention { Nmkit, MikkTSpace };
+
 struct Mesh {
     std::vector<glm::vec3> positions;
     std::vector<glm::vec3> normals;
@@ -25,6 +28,9 @@ struct Mesh {
     std::vector<glm::vec4> tangents;
     std::vector<glm::vec3> binormals;
     std::vector<std::uint32_t> indices;  // three per triangle
+    // What made tangents/binormals, so a map baked against them is decoded the same way; set by the
+    // frame builders and by the readers of files that say it (glTF, nmkit's OBJ comment).
+    TangentConvention tangentConvention = TangentConvention::Nmkit;
 
     std::size_t vertexCount() const { return positions.size(); }
     std::size_t triangleCount() const { return indices.size() / 3; }

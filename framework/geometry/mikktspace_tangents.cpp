@@ -29,6 +29,7 @@ void computeMikkTSpaceTangents(Mesh& mesh) {
     validate(mesh, "MikkTSpace tangents");
     if (!mesh.hasNormals() || !mesh.hasUvs())
         throw Error("MikkTSpace tangents: the mesh needs normals and uvs");
+    mesh.tangentConvention = TangentConvention::MikkTSpace;
     const std::size_t tris = mesh.triangleCount(), corners = mesh.indices.size();
 
     // Vertices are identified by value, as MikkTSpace does: duplicates with equal position, normal

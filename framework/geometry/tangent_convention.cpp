@@ -24,7 +24,8 @@ TangentConvention parseTangentConvention(const std::string& option, const std::s
                 text + "'");
 }
 
-TangentConvention conventionForFile(const std::filesystem::path& meshFile) {
+TangentConvention conventionFor(const Mesh& mesh, const std::filesystem::path& meshFile) {
+    if (mesh.hasTangentFrames()) return mesh.tangentConvention;
     const std::string ext = lowerExtension(meshFile);
     return ext == ".gltf" || ext == ".glb" ? TangentConvention::MikkTSpace : TangentConvention::Nmkit;
 }

@@ -13,8 +13,6 @@
 
 namespace nm {
 
-enum class TangentConvention { Nmkit, MikkTSpace };
-
 const char* tangentConventionName(TangentConvention c);  // "nmkit", "mikktspace"
 
 // "nmkit" or "mikktspace"; with allowAuto also "auto" (returns false in *isAuto then). Throws
@@ -22,9 +20,10 @@ const char* tangentConventionName(TangentConvention c);  // "nmkit", "mikktspace
 TangentConvention parseTangentConvention(const std::string& option, const std::string& text, bool allowAuto = false,
                                          bool* isAuto = nullptr);
 
-// The convention a mesh file implies: glTF (.gltf, .glb) defines TANGENT as MikkTSpace, everything
-// else gets nmkit's frames.
-TangentConvention conventionForFile(const std::filesystem::path& meshFile);
+// The convention to decode `mesh` (read from `meshFile`) with: the one its tangent frames follow when it
+// has frames; otherwise the one its file type implies (glTF defines TANGENT as MikkTSpace, everything
+// else gets nmkit's frames).
+TangentConvention conventionFor(const Mesh& mesh, const std::filesystem::path& meshFile);
 
 // Fills mesh.tangents and mesh.binormals in the given convention (may split vertices).
 void computeTangents(Mesh& mesh, TangentConvention convention);

@@ -70,6 +70,7 @@ void computeTangentFrames(Mesh& mesh) {
         throw Error("computeTangentFrames: the mesh has no uvs; tangent frames follow the uv directions");
     mesh.tangents.clear();
     mesh.binormals.clear();
+    mesh.tangentConvention = TangentConvention::Nmkit;
     validate(mesh, "computeTangentFrames");
     const std::size_t vertexCount = mesh.vertexCount();
 

@@ -303,6 +303,7 @@ Mesh readGltf(const std::filesystem::path& path, GltfMaterialMaps* maps) {
             }
             if (allTangents) {
                 sameCount("TANGENT");
+                mesh.tangentConvention = TangentConvention::MikkTSpace;  // glTF 2.0 defines TANGENT as MikkTSpace
                 const std::vector<float> tan = reader.floats(attribute("TANGENT"), TINYGLTF_TYPE_VEC4, where + " TANGENT");
                 for (std::size_t i = 0; i < n; ++i) {
                     glm::dvec3 v = linear * glm::dvec3(tan[4 * i], tan[4 * i + 1], tan[4 * i + 2]);

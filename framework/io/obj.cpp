@@ -38,6 +38,9 @@ std::string_view quoted(const char* begin, const char* end) {
     return std::string_view(begin, static_cast<std::size_t>(end - begin));
 }
 
+// The line writeObj adds when the `vx` frames are MikkTSpace's, so `auto` decodes them that way.
+constexpr std::string_view kMikkTSpaceComment = "# nmkit: tangents mikktspace";
+
 class ObjParser {
 public:
     ObjParser(const std::filesystem::path& path, const std::vector<char>& bytes) : path_(path), bytes_(bytes) {
@@ -54,7 +57,12 @@ public:
             if (!eol) eol = end;
             isLastLine_ = next == end;
             const char* hash = static_cast<const char*>(std::memchr(p, '#', static_cast<std::size_t>(eol - p)));
-            if (hash) eol = hash;
+            if (hash) {
+                const char* commentEnd = eol;
+                while (commentEnd > hash && (commentEnd[-1] == '\r' || isBlank(commentEnd[-1]))) --commentEnd;
+                mikkTSpaceFrames_ |= quoted(hash, commentEnd) == kMikkTSpaceComment;
+                eol = hash;
+            }
             while (eol > p && (eol[-1] == '\r' || isBlank(eol[-1]))) --eol;
             parseLine(skipBlanks(p, eol), eol);
             p = next;
@@ -62,7 +70,9 @@ public:
         if (indices_.empty())
             failAtLine(path_, std::max<std::size_t>(line_, 1),
                        "the file ends without any face; expected at least one 'f' line with 3 or more corners");
-        return assemble();
+        Mesh mesh = assemble();
+        if (mikkTSpaceFrames_ && mesh.hasTangentFrames()) mesh.tangentConvention = TangentConvention::MikkTSpace;
+        return mesh;
     }
 
 private:
@@ -288,6 +298,7 @@ private:
     std::size_t line_ = 0;
     bool isLastLine_ = false;
     bool unterminatedLastLine_ = false;
+    bool mikkTSpaceFrames_ = false;  // the file has kMikkTSpaceComment
 
     std::vector<glm::vec3> positions_;
     std::vector<glm::vec2> uvs_;
@@ -335,6 +346,7 @@ void writeObj(const std::filesystem::path& path, const Mesh& mesh) {
     auto to = std::back_inserter(out);
     fmt::format_to(to, "# nmkit: {} vertices, {} triangles{}\n", order.size(), mesh.triangleCount(),
                    frames ? "; vx = normal, binormal, tangent" : "");
+    if (frames && mesh.tangentConvention == TangentConvention::MikkTSpace) fmt::format_to(to, "{}\n", kMikkTSpaceComment);
     // "{}" is fmt's shortest round-trip form: reading it back gives the same float bits.
     for (std::uint32_t v : order) {
         const glm::vec3& p = mesh.positions[v];

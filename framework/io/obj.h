@@ -20,7 +20,9 @@
 
 namespace nm {
 
-// A `vx` file yields normals, binormals and tangents (w = sign(dot(cross(n, t), b)), +1 when zero).
+// A `vx` file yields normals, binormals and tangents (w = sign(dot(cross(n, t), b)), +1 when zero);
+// the comment line "# nmkit: tangents mikktspace" (which writeObj adds for such frames) marks them
+// as MikkTSpace's (Mesh::tangentConvention).
 Mesh readObj(const std::filesystem::path& path);
 
 // Writes one `v`, `vt` (when the mesh has uvs) and `vn` per vertex, or `vx` instead of `vn` when the

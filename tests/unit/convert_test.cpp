@@ -77,6 +77,13 @@ TEST(Convert, MikkTSpaceModeWritesMikkTSpaceFrames) {
     nm::Mesh expected = nm::readObj(source);
     nm::computeMikkTSpaceTangents(expected);
     const nm::Mesh written = nm::readObj(dir / "mikk.obj");
+    // The file says whose frames they are, and keeps saying it when rewritten.
+    EXPECT_EQ(written.tangentConvention, nm::TangentConvention::MikkTSpace);
+    nm::writeObj(dir / "again.obj", written);
+    EXPECT_EQ(readBytes(dir / "again.obj"), readBytes(dir / "mikk.obj"));
+    const auto nmkitRun = runNmkit(fmt::format("convert {} {}", quote(source), quote(dir / "nmkit.obj")), dir);
+    ASSERT_EQ(nmkitRun.status, 0) << nmkitRun.output();
+    EXPECT_EQ(nm::readObj(dir / "nmkit.obj").tangentConvention, nm::TangentConvention::Nmkit);
     ASSERT_EQ(written.indices.size(), expected.indices.size());
     // Per corner: the OBJ writer renumbers vertices in first-use order.
     for (std::size_t i = 0; i < written.indices.size(); ++i) {

@@ -369,6 +369,19 @@ TEST(MikkTSpaceSelection, NmkitRenderPicksTheDecodeFromTheMeshFile) {
     };
     const std::string automatic = run("", "auto.png");
     EXPECT_NE(automatic.find("effect tangent-space-pixel with the MikkTSpace decode"), std::string::npos) << automatic;
+    // Converted to OBJ, the glTF's frames keep their convention and the same decode is chosen.
+    const auto converted = nm::test::runNmkit(
+        fmt::format("convert '{}' '{}'", (dir / "field.gltf").string(), (dir / "field.obj").string()), dir);
+    ASSERT_EQ(converted.status, 0) << converted.output();
+    const nm::test::CliResult fromObj = nm::test::runNmkit(
+        fmt::format("render '{}' --tangent-normal-map '{}' --size 96x96 --yaw 0 --pitch 0 -o '{}'",
+                    (dir / "field.obj").string(), (dir / "field_tangent.png").string(), (dir / "obj.png").string()),
+        dir);
+    ASSERT_EQ(fromObj.status, 0) << fromObj.output();
+    EXPECT_NE(fromObj.stdoutText.find("with the MikkTSpace decode"), std::string::npos) << fromObj.stdoutText;
+    const auto same = nm::test::compareImages(nm::readImage(dir / "obj.png"), nm::readImage(dir / "auto.png"), {});
+    EXPECT_TRUE(same.sameShape);
+    EXPECT_LE(same.maxChannelDiff, 1) << same.summary();
     const std::string forced = run("--tangents nmkit --effect tangent-space-pixel", "nmkit.png");
     EXPECT_EQ(forced.find("MikkTSpace decode"), std::string::npos) << forced;
     const std::string article = run("--tangents nmkit", "article.png");
