@@ -129,23 +129,10 @@ void intersectPackets(RTCScene scene, const RayQuery* queries, std::size_t count
     }
 }
 
-RayAnswer intersectOne(RTCScene scene, const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar) {
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    RTCRayHit rh{};
-    rh.ray.org_x = origin.x;
-    rh.ray.org_y = origin.y;
-    rh.ray.org_z = origin.z;
-    rh.ray.dir_x = direction.x;
-    rh.ray.dir_y = direction.y;
-    rh.ray.dir_z = direction.z;
-    rh.ray.tnear = tnear;
-    rh.ray.tfar = tfar;
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(scene, &context, &rh);
-    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return {};
-    return {rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v};
+RayAnswer intersectOne(const RayScene& scene, const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar) {
+    RayScene::Hit hit;
+    if (!scene.intersect(origin, direction, tnear, tfar, &hit)) return {};
+    return {hit.t, hit.triangle, hit.barycentrics.y, hit.barycentrics.z};
 }
 
 class TileBaker {
@@ -241,16 +228,11 @@ private:
         if (settings_.space == Space::Tangent) {
             if (settings_.tangents == TangentConvention::MikkTSpace) {
                 // As the MIKKTSPACE shader sees it: everything interpolated, nothing renormalised.
-                glm::vec3 rawNormal(0.0f);
-                float w = 0.0f;
-                for (int k = 0; k < 3; ++k) {
-                    out.tangent += b[k] * glm::vec3(low_.tangents[idx[k]]);
-                    rawNormal += b[k] * low_.normals[idx[k]];
-                    w += b[k] * low_.tangents[idx[k]].w;
-                }
-                out.sign = w < 0.0f ? -1.0f : 1.0f;
-                out.frameNormal = rawNormal;
-                out.binormal = out.sign * glm::cross(rawNormal, out.tangent);
+                const TangentBasis basis = mikkTSpaceBasis(low_, idx, b);
+                out.tangent = basis.tangent;
+                out.binormal = basis.bitangent;
+                out.frameNormal = basis.normal;
+                out.sign = basis.sign;
             } else {
                 for (int k = 0; k < 3; ++k) {
                     out.tangent += b[k] * glm::vec3(low_.tangents[idx[k]]);
@@ -359,7 +341,7 @@ private:
         const float step = 1e-6f * high_.extent();
         float tnear = after + std::max(step, after * 1e-6f);
         for (int layer = 0; layer < 64; ++layer) {
-            const RayAnswer a = intersectOne(high_.scene(), origin, dir, tnear, settings_.maxDistance);
+            const RayAnswer a = intersectOne(high_, origin, dir, tnear, settings_.maxDistance);
             ++stats.rays;
             if (!(a.t < kInf)) break;
             const Hit h = extruded ? makeHit(a, origin, dir, sample) : makeHit(a, sign * a.t, sample);
@@ -381,7 +363,7 @@ private:
                 const glm::vec3 dir = side == 0 ? s.normal : -s.normal;
                 float tnear = 0.0f;
                 for (int layer = 0; layer < 64; ++layer) {
-                    const RayAnswer a = intersectOne(high_.scene(), s.position, dir, tnear, settings_.maxDistance);
+                    const RayAnswer a = intersectOne(high_, s.position, dir, tnear, settings_.maxDistance);
                     ++stats.rays;
                     if (!(a.t < kInf)) break;
                     Hit h = makeHit(a, side == 0 ? a.t : -a.t, s);
@@ -430,8 +412,12 @@ private:
             const glm::dmat3 frame{glm::dvec3(s.tangent), glm::dvec3(s.binormal), glm::dvec3(s.frameNormal)};
             const double det = glm::determinant(frame);
             const double scale = glm::length(frame[0]) * glm::length(frame[1]) * glm::length(frame[2]);
-            if (std::abs(det) > 1e-6 * scale && std::isfinite(det))
-                return safeNormalize(glm::vec3(glm::inverse(frame) * glm::dvec3(v)), fallback);
+            if (std::abs(det) > 1e-6 * scale && std::isfinite(det)) {
+                // Normalised before narrowing: a tiny basis gives components past float's range.
+                const glm::dvec3 x = glm::inverse(frame) * glm::dvec3(v);
+                const double length = glm::length(x);
+                if (length > 0.0 && std::isfinite(length)) return glm::vec3(x / length);
+            }
         } else {
             const glm::mat3 frame(s.tangent, s.binormal, s.normal);
             const float det = glm::determinant(frame);

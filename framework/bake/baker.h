@@ -109,7 +109,9 @@ struct UvRaster;
 // high-poly mesh (the --target-error calibration). Meshes without normals get smooth ones on a copy.
 class PreparedHigh {
 public:
+    // Keeps a reference to `high` (when it has normals): the mesh must outlive this object.
     explicit PreparedHigh(const Mesh& high);
+    PreparedHigh(Mesh&&) = delete;
     ~PreparedHigh();
     PreparedHigh(const PreparedHigh&) = delete;
     PreparedHigh& operator=(const PreparedHigh&) = delete;

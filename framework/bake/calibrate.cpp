@@ -8,7 +8,9 @@
 
 #include <fmt/format.h>
 #include <tbb/blocked_range.h>
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "bake/ray_scene.h"
 #include "bake/sampling.h"
@@ -47,7 +49,12 @@ glm::vec3 stored(const glm::vec3& v, int levels) {
 
 glm::vec3 background(Space space) { return space == Space::Tangent ? glm::vec3(0, 0, 1) : glm::vec3(0.0f); }
 
-int wrap(int i, int n) { return ((i % n) + n) % n; }
+// Texel index i of a repeating map of n texels, wrapped in double first: a huge but finite uv must
+// not overflow the conversion to int.
+int wrap(double i, int n) {
+    const double r = i - n * std::floor(i / n);
+    return std::clamp(static_cast<int>(r), 0, n - 1);
+}
 
 // Where a probe point lands in the map: its uv and the bilinear taps the renderer reads (repeat wrap).
 struct Taps {
@@ -64,7 +71,7 @@ Taps tapsAt(const Mesh& low, std::int32_t triangle, const glm::vec3& b, int widt
     Taps t;
     for (int k = 0; k < 4; ++k) {
         const int dx = k & 1, dy = k >> 1;
-        t.texel[k] = {wrap(static_cast<int>(x0) + dx, width), wrap(static_cast<int>(y0) + dy, height)};
+        t.texel[k] = {wrap(x0 + dx, width), wrap(y0 + dy, height)};
         t.weight[k] = (dx ? fx : 1.0f - fx) * (dy ? fy : 1.0f - fy);
     }
     return t;
@@ -76,14 +83,13 @@ glm::vec3 shownNormal(const Mesh& low, std::int32_t triangle, const glm::vec3& b
                       TangentConvention tangents) {
     const glm::vec3 m = normalised(mapNormal, glm::vec3(0.0f));
     if (space == Space::Object) return m;
-    const std::uint32_t* i = &low.indices[3 * static_cast<std::size_t>(triangle)];
-    const glm::vec3 ni = b.x * low.normals[i[0]] + b.y * low.normals[i[1]] + b.z * low.normals[i[2]];
-    const glm::vec4 t4 = b.x * low.tangents[i[0]] + b.y * low.tangents[i[1]] + b.z * low.tangents[i[2]];
-    const bool exact = tangents == TangentConvention::MikkTSpace;
-    const glm::vec3 n = exact ? ni : normalised(ni, glm::vec3(0, 0, 1));
-    const glm::vec3 t = exact ? glm::vec3(t4) : normalised(glm::vec3(t4), glm::vec3(1, 0, 0));
-    const glm::vec3 bitangent = (t4.w < 0.0f ? -1.0f : 1.0f) * glm::cross(n, t);
-    return normalised(m.x * t + m.y * bitangent + m.z * n, glm::vec3(0.0f));
+    TangentBasis f = mikkTSpaceBasis(low, &low.indices[3 * static_cast<std::size_t>(triangle)], b);
+    if (tangents == TangentConvention::Nmkit) {
+        f.normal = normalised(f.normal, glm::vec3(0, 0, 1));
+        f.tangent = normalised(f.tangent, glm::vec3(1, 0, 0));
+        f.bitangent = f.sign * glm::cross(f.normal, f.tangent);
+    }
+    return normalised(m.x * f.tangent + m.y * f.bitangent + m.z * f.normal, glm::vec3(0.0f));
 }
 
 AssetError summarise(std::vector<double>& angles, std::size_t gaps) {
@@ -168,6 +174,9 @@ SizedLayout layoutFor(const Mesh& low, const ErrorProbe& probe, int size, bool c
         const Taps taps = tapsAt(low, probe.lowTriangle[p], probe.lowBarycentrics[p], size, size);
         for (const glm::ivec2& t : taps.texel) {
             add(t);
+            // Uncovered taps take their value from dilation, so their neighbours are baked too. (A covered
+            // texel all of whose samples are invalid is dilated by the full bake too; that rare case is
+            // read as background here.)
             if (layout.raster.at(t.x, t.y).triangle >= 0) continue;
             for (int dy = -1; dy <= 1; ++dy)
                 for (int dx = -1; dx <= 1; ++dx) {
@@ -317,8 +326,10 @@ std::string Calibration::json() const {
     return out + fmt::format("], \"why\": \"{}\", \"seconds\": {:.4f}}}", escaped, seconds);
 }
 
-Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, const Settings& settings,
-                      const CalibrationOptions& options) {
+namespace {
+
+Calibration calibrateOnThisArena(const PreparedHigh& high, const LowPolyMaker& makeLow, const Settings& settings,
+                                 const CalibrationOptions& options) {
     const auto start = std::chrono::steady_clock::now();
     if (!(options.targetDegrees > 0.0) || !std::isfinite(options.targetDegrees))
         throw Error(fmt::format("--target-error: {} degrees is not a positive number", options.targetDegrees));
@@ -328,7 +339,8 @@ Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, con
         throw Error("calibration: occlusion rays need candidate counts and a positive --target-occlusion-error");
 
     Calibration result;
-    // The low-poly meshes: each triangle budget made once (at the first size) for its vertex count.
+    // The cost of a triangle budget comes from its mesh at the first size: a layout packed for another
+    // size may split a few more seam vertices, which the estimate ignores.
     const std::vector<std::size_t> budgets = options.triangles.empty() ? std::vector<std::size_t>{0} : options.triangles;
     std::map<std::pair<std::size_t, int>, std::shared_ptr<const Mesh>> lows;
     std::map<const Mesh*, ErrorProbe> probes;
@@ -506,6 +518,15 @@ Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, con
     result.seconds = seconds(start);
     result.report += decision + fmt::format(" (calibration {:.2f} s)\n", result.seconds);
     return result;
+}
+
+}  // namespace
+
+Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, const Settings& settings,
+                      const CalibrationOptions& options) {
+    // Every parallel loop of the calibration (probes, sparse bakes) honours settings.threads.
+    tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::info::default_concurrency());
+    return arena.execute([&] { return calibrateOnThisArena(high, makeLow, settings, options); });
 }
 
 }  // namespace nm::bake

@@ -30,6 +30,19 @@ TangentConvention conventionFor(const Mesh& mesh, const std::filesystem::path& m
     return ext == ".gltf" || ext == ".glb" ? TangentConvention::MikkTSpace : TangentConvention::Nmkit;
 }
 
+TangentBasis mikkTSpaceBasis(const Mesh& mesh, const std::uint32_t* corners, const glm::vec3& b) {
+    TangentBasis basis;
+    float w = 0.0f;
+    for (int k = 0; k < 3; ++k) {
+        basis.tangent += b[k] * glm::vec3(mesh.tangents[corners[k]]);
+        basis.normal += b[k] * mesh.normals[corners[k]];
+        w += b[k] * mesh.tangents[corners[k]].w;
+    }
+    basis.sign = w < 0.0f ? -1.0f : 1.0f;
+    basis.bitangent = basis.sign * glm::cross(basis.normal, basis.tangent);
+    return basis;
+}
+
 void computeTangents(Mesh& mesh, TangentConvention convention) {
     if (convention == TangentConvention::MikkTSpace) computeMikkTSpaceTangents(mesh);
     else computeTangentFrames(mesh);

@@ -6,8 +6,11 @@
 //  - MikkTSpace: nm::computeMikkTSpaceTangents (glTF, Blender, Unity, ...); the renderer decodes with
 //    the unnormalised interpolated normal and tangent, bitangent = sign * cross(N, T) per pixel, and the
 //    baker solves exactly that basis (bake::Settings::tangents).
+#include <cstdint>
 #include <filesystem>
 #include <string>
+
+#include <glm/glm.hpp>
 
 #include "core/mesh.h"
 
@@ -24,6 +27,15 @@ TangentConvention parseTangentConvention(const std::string& option, const std::s
 // has frames; otherwise the one its file type implies (glTF defines TANGENT as MikkTSpace, everything
 // else gets nmkit's frames).
 TangentConvention conventionFor(const Mesh& mesh, const std::filesystem::path& meshFile);
+
+// The frame MikkTSpace's decode uses at barycentric point `b` of the triangle with vertices `corners`:
+// vertex normals and tangents interpolated and not renormalised, bitangent = sign * cross(N, T) with
+// the sign of the interpolated handedness. The baker inverts it; the calibration and the shader apply it.
+struct TangentBasis {
+    glm::vec3 tangent{0.0f}, bitangent{0.0f}, normal{0.0f};
+    float sign = 1.0f;
+};
+TangentBasis mikkTSpaceBasis(const Mesh& mesh, const std::uint32_t* corners, const glm::vec3& b);
 
 // Fills mesh.tangents and mesh.binormals in the given convention (may split vertices).
 void computeTangents(Mesh& mesh, TangentConvention convention);

@@ -160,7 +160,7 @@ int run(int argc, char** argv) {
     nm::validate(high, highPath);
     // Tangent space uses the frames the mesh carries (OBJ vx) or, without any, the ones `nmkit convert`
     // would write, so renderer and baker agree by construction.
-    if (tangentsAuto) tangents = nm::conventionForFile(lowPath);
+    if (tangentsAuto) tangents = nm::conventionFor(low, lowPath);
     s.tangents = tangents;
     if (s.space == nm::bake::Space::Tangent && !low.hasTangentFrames()) {
         if (!low.hasNormals()) nm::computeSmoothNormals(low);

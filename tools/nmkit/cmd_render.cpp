@@ -166,7 +166,7 @@ int renderWith(RenderOptions& o) {
     if (o.mesh.empty()) useBuiltInScene(scene, o.effect);
     bool tangentsAuto = false;
     const nm::TangentConvention asked = nm::parseTangentConvention("--tangents", o.tangents, true, &tangentsAuto);
-    scene.tangents = tangentsAuto ? (o.mesh.empty() ? nm::TangentConvention::Nmkit : nm::conventionForFile(o.mesh)) : asked;
+    scene.tangents = tangentsAuto ? (o.mesh.empty() ? nm::TangentConvention::Nmkit : nm::conventionFor(scene.mesh, o.mesh)) : asked;
     // The built-in scene comes with nmkit frames; asked for MikkTSpace, it gets those instead.
     if (o.mesh.empty() && scene.tangents == nm::TangentConvention::MikkTSpace) {
         scene.mesh.tangents.clear();
