@@ -7,6 +7,9 @@
 #if defined(BENT_NORMAL) && !defined(ENVIRONMENT)
 #error BENT_NORMAL needs ENVIRONMENT: the bent normal only steers the environment lookup
 #endif
+#if defined(MIKKTSPACE) && !defined(PER_PIXEL_TBN)
+#error MIKKTSPACE needs PER_PIXEL_TBN: the exact decode rebuilds the frame per pixel
+#endif
 
 in vec2 vUv;
 #ifdef PER_PIXEL_TBN

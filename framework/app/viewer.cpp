@@ -296,6 +296,11 @@ struct Viewer::Impl {
     // Parsed once per effect (the split screen switches effects every frame).
     mutable std::map<std::string, render::EffectDescription> descriptions;
     mutable std::map<std::string, std::string> missing;  // missingFor() answers; cleared when the scene changes
+    bool declares(const std::string& effectName, const std::string& feature) const {
+        const auto& declared = description(effectName).features;
+        return std::any_of(declared.begin(), declared.end(), [&](const auto& f) { return f.name == feature; });
+    }
+
     const render::EffectDescription& description(const std::string& name) const {
         auto it = descriptions.find(name);
         if (it == descriptions.end()) it = descriptions.emplace(name, render::loadEffect(effectsDir, name)).first;
@@ -493,15 +498,18 @@ struct Viewer::Impl {
             case 'C': {
                 // Tangent-space effects either move the light into tangent space per vertex (the
                 // article) or, with PER_PIXEL_TBN, bring the map's normal out per pixel instead.
-                const auto& declared = description(effect).features;
-                if (std::none_of(declared.begin(), declared.end(), [](const auto& f) { return f.name == kPerPixelFrame; })) {
+                if (!declares(effect, kPerPixelFrame)) {
                     say(fmt::format("{}: effect {} has no light-to-tangent-space switch", prefix, effect));
                     break;
                 }
                 std::set<std::string> next = features;
                 const bool perVertex = next.count(kPerPixelFrame) > 0;
-                if (perVertex) next.erase(kPerPixelFrame);
-                else next.insert(kPerPixelFrame);
+                if (perVertex) {
+                    next.erase(kPerPixelFrame);
+                    next.erase(kMikkTSpace);  // the exact decode needs the per-pixel frame
+                } else {
+                    next.insert(kPerPixelFrame);
+                }
                 useEffect(effect, &next);
                 features = renderer->features();
                 say(fmt::format("{}: light to tangent space {} ({} {})", prefix, perVertex ? "per vertex" : "off, per-pixel frame",
@@ -514,15 +522,18 @@ struct Viewer::Impl {
             case Window::KeyDown: moveLight(0, -10); say(prefix + ": light down"); break;
             case 'M': {
                 // The exact MikkTSpace decode against the renormalised per-pixel frame, on the same map.
-                const auto& declared = description(effect).features;
-                if (std::none_of(declared.begin(), declared.end(), [](const auto& f) { return f.name == kMikkTSpace; })) {
+                if (!declares(effect, kMikkTSpace)) {
                     say(fmt::format("{}: effect {} has no MikkTSpace decode (the per-pixel frame effects have)", prefix, effect));
                     break;
                 }
                 std::set<std::string> next = features;
                 const bool on = next.count(kMikkTSpace) == 0;
-                if (on) next.insert(kMikkTSpace);
-                else next.erase(kMikkTSpace);
+                if (on) {
+                    next.insert(kMikkTSpace);
+                    if (declares(effect, kPerPixelFrame)) next.insert(kPerPixelFrame);  // decoded per pixel only
+                } else {
+                    next.erase(kMikkTSpace);
+                }
                 useEffect(effect, &next);
                 features = renderer->features();
                 say(fmt::format("{}: MikkTSpace decode {} ({} {})", prefix, onOff(on), kMikkTSpace, onOff(on)));
@@ -654,6 +665,10 @@ struct Viewer::Impl {
                 SceneData loaded = loadScene(text, {});
                 validate(loaded.mesh, loaded.name);
                 loaded.maps = std::move(scene.maps);
+                loaded.environment = std::move(scene.environment);
+                bool tangentsAuto = false;  // a --tangents given on the command line holds for every mesh
+                const TangentConvention asked = parseTangentConvention("--tangents", options.tangents, true, &tangentsAuto);
+                if (!tangentsAuto) loaded.tangents = asked;
                 scene = std::move(loaded);
                 missing.clear();
                 renderer->setTangentConvention(scene.tangents);
@@ -770,6 +785,18 @@ struct Viewer::Impl {
     }
 };
 
+namespace {
+
+// Mistakes in the options throw before anything slow starts (a scene read, a context).
+void checkOptions(const ViewerOptions& options, const std::filesystem::path& effectsDir) {
+    parseTangentConvention("--tangents", options.tangents, true);
+    std::istringstream in(options.keys);
+    for (std::string k; in >> k;) keyCode(k);
+    if (!options.effect.empty()) render::loadEffect(effectsDir, options.effect);
+}
+
+}  // namespace
+
 Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<Impl>()) {
     impl_->stage("start+scene");
     impl_->scene = std::move(scene);
@@ -778,6 +805,7 @@ Viewer::Viewer(SceneData scene, ViewerOptions options) : impl_(std::make_unique<
 
 Viewer::Viewer(const std::function<SceneData()>& makeScene, ViewerOptions options) : impl_(std::make_unique<Impl>()) {
     impl_->stage("start");
+    checkOptions(options, impl_->effectsDir);
     // Reading the mesh and maps takes about as long as making the context; each waits on its own
     // (files, the X server, the GL driver's loading), so they overlap.
     std::future<SceneData> pending = std::async(std::launch::async, makeScene);
@@ -786,6 +814,7 @@ Viewer::Viewer(const std::function<SceneData()>& makeScene, ViewerOptions option
 
 void Viewer::start(ViewerOptions options, std::future<SceneData>* pending) {
     Impl& r = *impl_;
+    if (!pending) checkOptions(options, r.effectsDir);  // else checked before the scene read began
     r.options = std::move(options);
     bool tangentsAuto = false;
     const TangentConvention asked = parseTangentConvention("--tangents", r.options.tangents, true, &tangentsAuto);
@@ -797,7 +826,6 @@ void Viewer::start(ViewerOptions options, std::future<SceneData>* pending) {
     }
     if (!scripted.empty()) r.options.frames = std::max(r.options.frames, static_cast<int>(scripted.size()) + 1);
     if (!pending) validate(r.scene.mesh, r.scene.name);
-    if (!r.options.effect.empty()) render::loadEffect(r.effectsDir, r.options.effect);  // a misspelt name fails first
 
     try {
         r.createContext(pending != nullptr);

@@ -15,12 +15,10 @@ namespace nm::render {
 
 namespace {
 
-// The image's rows bottom-first as 8-bit values, and whether every value was an exact 8-bit level
-// (|quantize(v) / 255 - v| < 1e-6). One pass without library calls: a 1024^2 RGB map takes a few
 // Uploads level 0 and every smaller level down to 1x1, each the 2x2 box average (rounded) of the
 // one above. Made here because Mesa's glGenerateMipmap first compiles a blit shader with LLVM:
 // ~0.1 s of the viewer's start-up on llvmpipe, against a few ms for this.
-template <typename T>
+template <typename T>  // unsigned char or unsigned short texels
 void uploadWithMipmaps(const gl::Functions& gl, GLint internal, GLenum format, GLenum type, std::vector<T> level,
                        int w, int h, int c) {
     for (int lod = 0;; ++lod) {
@@ -46,6 +44,8 @@ void uploadWithMipmaps(const gl::Functions& gl, GLint internal, GLenum format, G
     }
 }
 
+// The image's rows bottom-first as 8-bit values, and whether every value was an exact 8-bit level
+// (|quantize(v) / 255 - v| < 1e-6). One pass without library calls: a 1024^2 RGB map takes a few
 // ms, not the ~70 ms that quantize() per value took, which the viewer's start-up waited for.
 bool exactEightBitRows(const Image& image, std::vector<unsigned char>& bytes) {
     const int w = image.width, h = image.height;

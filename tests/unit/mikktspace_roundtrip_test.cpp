@@ -426,4 +426,10 @@ TEST(MikkTSpaceSelection, ViewerStartsWithTheDecodeAndKeyMTogglesIt) {
     EXPECT_GT(nm::test::compareImages(exact, toggled, {}).meanAbsDiff, 0.1);
     const auto same = nm::test::compareImages(toggled, renormalised, {0, 0.0, 0.0});
     EXPECT_EQ(same.maxChannelDiff, 0) << same.summary();
+    // c (light to tangent space per vertex) has no exact decode, so it drops it; m brings back both.
+    const nm::Image perVertex = view("c", "auto", "", "per-vertex.png");
+    EXPECT_GT(nm::test::compareImages(exact, perVertex, {}).meanAbsDiff, 0.01);
+    const nm::Image back = view("c m", "auto", "", "back.png");
+    const auto again = nm::test::compareImages(exact, back, {0, 0.0, 0.0});
+    EXPECT_EQ(again.maxChannelDiff, 0) << again.summary();
 }
