@@ -84,6 +84,15 @@ struct PartSummary {
     std::size_t dataWindowOffset = 0;
 };
 
+void checkDataWindow(const PartSummary& s, const std::filesystem::path& path, std::uint64_t maxValues, int maxSide) {
+    if (s.width <= 0 || s.height <= 0 || s.width > maxSide || s.height > maxSide ||
+        static_cast<std::uint64_t>(s.width) * static_cast<std::uint64_t>(s.height) > maxValues)
+        failAtOffset(path, s.dataWindowOffset,
+                     "the OpenEXR data window is " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+                         "; 1 to " + std::to_string(maxValues) + " pixels and at most " + std::to_string(maxSide) +
+                         " a side were expected");
+}
+
 }  // namespace
 
 bool looksLikeExr(std::span<const std::uint8_t> bytes) {
@@ -91,7 +100,7 @@ bool looksLikeExr(std::span<const std::uint8_t> bytes) {
 }
 
 void checkExrHeader(std::span<const std::uint8_t> prefix, std::uint64_t fileSize, const std::filesystem::path& path,
-                    std::uint64_t maxValues) {
+                    std::uint64_t maxValues, int maxSide) {
     HeaderReader in(prefix, fileSize, path);
     in.skip(4);
     const std::uint32_t version = in.u32("the version field");
@@ -119,17 +128,12 @@ void checkExrHeader(std::span<const std::uint8_t> prefix, std::uint64_t fileSize
                 const std::int64_t xMin = i32At(box, 0), yMin = i32At(box, 4), xMax = i32At(box, 8),
                                    yMax = i32At(box, 12);
                 summary = {true, xMax - xMin + 1, yMax - yMin + 1, sizeAt};
+                checkDataWindow(summary, path, maxValues, maxSide);
             }
             in.skip(static_cast<std::size_t>(size));
         }
         in.skip(1);  // the header's terminating NUL
         if (!summary.hasDataWindow) fail(path, "an OpenEXR header has no dataWindow attribute (box2i) where one was expected");
-        if (summary.width <= 0 || summary.height <= 0 ||
-            static_cast<std::uint64_t>(summary.width) * static_cast<std::uint64_t>(summary.height) > maxValues)
-            failAtOffset(path, summary.dataWindowOffset,
-                         "the OpenEXR data window is " + std::to_string(summary.width) + "x" +
-                             std::to_string(summary.height) + "; 1 to " + std::to_string(maxValues) +
-                             " pixels were expected");
         const bool tiled = multiPart || (version & kTiledFlag) != 0;  // parts may be tiled: count one chunk
         minimumChunks += tiled ? 1 : (summary.height + kMaxLinesPerChunk - 1) / kMaxLinesPerChunk;
         if (!multiPart) break;

@@ -14,9 +14,10 @@ bool looksLikeExr(std::span<const std::uint8_t> bytes);
 
 // Checks the headers in `prefix` (the file's first bytes; `fileSize` is the whole file's). Throws
 // nm::Error naming `path`, the byte offset and what was expected when an attribute runs past the end
-// of the file or has a negative size, a part's data window is empty or holds more than `maxValues`
-// pixels, or the file is too short for its chunk offset table.
+// of the file or has a negative size, any data window of a part (a header may repeat the attribute)
+// is empty, holds more than `maxValues` pixels or is wider or taller than `maxSide`, or the file is
+// too short for its chunk offset table.
 void checkExrHeader(std::span<const std::uint8_t> prefix, std::uint64_t fileSize, const std::filesystem::path& path,
-                    std::uint64_t maxValues);
+                    std::uint64_t maxValues, int maxSide);
 
 }  // namespace nm

@@ -104,7 +104,8 @@ bool readPlainPng(std::FILE* file, Image& image) {
                                h.colorType == PNG_COLOR_TYPE_RGB || h.colorType == PNG_COLOR_TYPE_RGB_ALPHA;
         const std::uint64_t values = std::uint64_t(h.width) * h.height * static_cast<std::uint64_t>(h.channels);
         if (plainType && (h.bitDepth == 8 || h.bitDepth == 16) && !png_get_valid(png, info, PNG_INFO_tRNS) &&
-            h.width > 0 && h.height > 0 && values <= kMaxImageValues) {
+            h.width > 0 && h.height > 0 && values <= kMaxImageValues && h.width <= kMaxImageSide &&
+            h.height <= kMaxImageSide) {
             const int w = static_cast<int>(h.width), ht = static_cast<int>(h.height);
             image = Image(w, ht, h.channels);
             if (h.bitDepth == 16) png_set_swap(png);  // big-endian in the file
@@ -163,7 +164,7 @@ void checkHeaderBeforeDecoding(const std::filesystem::path& path) {
     prefix.resize(std::min(fileSize, kHeaderBytesChecked));
     if (!file.read(reinterpret_cast<char*>(prefix.data()) + 4, static_cast<std::streamsize>(prefix.size() - 4)))
         fail(path, "cannot read the image's header");
-    checkExrHeader(prefix, fileSize, path, kMaxImageValues);
+    checkExrHeader(prefix, fileSize, path, kMaxImageValues, kMaxImageSide);
 }
 
 }  // namespace

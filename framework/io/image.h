@@ -33,6 +33,9 @@ PixelFormat defaultFormatFor(const std::filesystem::path& path);
 // The most values (width x height x channels) readImage accepts: 2^28, 1 GiB as float (8192x8192 RGBA).
 // Larger images, volumes and deep images are refused with nm::Error before anything is allocated.
 inline constexpr std::uint64_t kMaxImageValues = std::uint64_t(1) << 28;
+// And at most 65,536 pixels a side: OpenImageIO decodes up to 256 rows at a time, so a 2-row EXR
+// header 7.5 million pixels wide made it allocate 7.6 GB.
+inline constexpr int kMaxImageSide = 1 << 16;
 
 Image readImage(const std::filesystem::path& path);
 // readImage through OpenImageIO even for the PNGs libpng decodes (tests compare both).

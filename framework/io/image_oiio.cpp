@@ -35,6 +35,11 @@ bool readWithOiio(const char* path, nm::Image& image, std::string& error) {
     }
     // A header is checked before anything is allocated for it: a few bytes must not claim gigabytes.
     const std::uint64_t values = std::uint64_t(spec.width) * std::uint64_t(spec.height) * std::uint64_t(spec.nchannels);
+    if (spec.width > nm::kMaxImageSide || spec.height > nm::kMaxImageSide) {
+        error = "the image claims " + size + "; at most " + std::to_string(nm::kMaxImageSide) +
+                " pixels a side were expected";
+        return false;
+    }
     if (values > nm::kMaxImageValues) {
         error = "the image claims " + size + " values, more than the " + std::to_string(nm::kMaxImageValues) +
                 " (e.g. 8192x8192x4) nmkit reads";

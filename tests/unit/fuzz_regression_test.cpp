@@ -180,3 +180,19 @@ TEST(FuzzRegression, ExrHeaderCheckAcceptsRealFilesAndRefusesTheirTruncations) {
         EXPECT_THROW(nm::readImage(cut), nm::Error) << "truncated to " << size << " of " << whole.size() << " bytes";
     }
 }
+
+// fuzz_image: an EXR whose header names dataWindow twice, the first one 7.5 million pixels wide and
+// 2 rows tall (15M pixels, under the value limit): OpenImageIO allocated 7.6 GB to decode its first
+// 256 rows. Every data window is checked, and no side may exceed kMaxImageSide.
+TEST(FuzzRegression, ExrRepeatedDataWindowMustAllBeWithinTheSideLimit) {
+    auto bytes = exrStart();
+    appendAttribute(bytes, "dataWindow", "box2i", 16, box2i(0, 0, 7496960, 1));
+    appendAttribute(bytes, "dataWindow", "box2i", 16, box2i(0, 0, 1, 1));
+    bytes.push_back(0);
+    bytes.resize(bytes.size() + 64, 0);
+    const auto path = nm::test::scratchDir() / "twice.exr";
+    writeBytes(path, bytes);
+    const std::string error = readImageError(path);
+    EXPECT_NE(error.find("twice.exr: byte offset 25: the OpenEXR data window is 7496961x2"), std::string::npos) << error;
+    EXPECT_NE(error.find("at most 65536 a side"), std::string::npos) << error;
+}
