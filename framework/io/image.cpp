@@ -1,15 +1,18 @@
 // The image layer's entry points. Files go through OpenImageIO, loaded on first use from the module
 // built from io/image_oiio.cpp (io/image_backend.h says why), except plain 8- and 16-bit PNGs
 // (grey, grey+alpha, RGB, RGBA without palette or tRNS), which libpng decodes here to exactly the
-// values OpenImageIO gives (tests/unit/image_test.cpp compares both), so the viewer starts without
-// loading OpenImageIO at all. Anything else, and any PNG libpng rejects, goes to OpenImageIO.
+// values OpenImageIO gives and encodes here as OpenImageIO wrote them (tests/unit/image_test.cpp
+// compares both), so the viewer, its screenshots, `nmkit render` and PNG bakes never load
+// OpenImageIO at all. Anything else, and any PNG libpng rejects on reading, goes to OpenImageIO.
 #include "io/image.h"
 
 #include <dlfcn.h>
 #include <png.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <csetjmp>
 #include <cstdint>
@@ -20,6 +23,8 @@
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <fmt/format.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -74,6 +79,52 @@ struct FileCloser {
     void operator()(std::FILE* f) const { std::fclose(f); }
 };
 
+// libpng reports errors through one handler shared by reading and writing: it keeps the message
+// (the writer reports it; the reader lets OpenImageIO report) and longjmps back to the caller's
+// setjmp. Warnings (e.g. about an sRGB profile) are dropped.
+struct PngError {
+    char message[256] = "unknown libpng error";
+};
+
+[[noreturn]] void onPngError(png_structp png, png_const_charp message) {
+    if (auto* error = static_cast<PngError*>(png_get_error_ptr(png)); error && message)
+        std::snprintf(error->message, sizeof error->message, "%s", message);
+    png_longjmp(png, 1);
+}
+
+void onPngWarning(png_structp, png_const_charp) {}
+
+// Owns a libpng read or write struct and its info struct; declared before setjmp, so a longjmp
+// leaves it alive and it frees both on every way out.
+class PngStructs {
+public:
+    enum class Direction { Read, Write };
+    PngStructs(Direction direction, PngError* error) : direction_(direction) {
+        png_ = direction == Direction::Read
+                   ? png_create_read_struct(PNG_LIBPNG_VER_STRING, error, onPngError, onPngWarning)
+                   : png_create_write_struct(PNG_LIBPNG_VER_STRING, error, onPngError, onPngWarning);
+        if (png_) info_ = png_create_info_struct(png_);
+    }
+    ~PngStructs() {
+        if (!png_) return;
+        if (direction_ == Direction::Read)
+            png_destroy_read_struct(&png_, info_ ? &info_ : nullptr, nullptr);
+        else
+            png_destroy_write_struct(&png_, info_ ? &info_ : nullptr);
+    }
+    PngStructs(const PngStructs&) = delete;
+    PngStructs& operator=(const PngStructs&) = delete;
+
+    bool valid() const { return png_ && info_; }
+    png_structp png() const { return png_; }
+    png_infop info() const { return info_; }
+
+private:
+    Direction direction_;
+    png_structp png_ = nullptr;
+    png_infop info_ = nullptr;
+};
+
 struct PngHeader {
     png_uint_32 width = 0, height = 0;
     int bitDepth = 0, colorType = 0, channels = 0;
@@ -83,15 +134,14 @@ struct PngHeader {
 // which OpenImageIO then reads or reports. Every object with a destructor is declared before
 // setjmp, so libpng's longjmp skips no destructor.
 bool readPlainPng(std::FILE* file, Image& image) {
-    // Errors jump back to setjmp below, silently; warnings (e.g. about an sRGB profile) are dropped.
-    png_structp png = png_create_read_struct(
-        PNG_LIBPNG_VER_STRING, nullptr, [](png_structp p, png_const_charp) { png_longjmp(p, 1); },
-        [](png_structp, png_const_charp) {});
-    if (!png) return false;
-    png_infop info = png_create_info_struct(png);
+    PngError error;
+    PngStructs structs(PngStructs::Direction::Read, &error);
     std::vector<png_bytep> rows;
+    if (!structs.valid()) return false;
+    png_structp png = structs.png();
+    png_infop info = structs.info();
     volatile bool ok = false;
-    if (info && setjmp(png_jmpbuf(png)) == 0) {
+    if (setjmp(png_jmpbuf(png)) == 0) {
         png_init_io(png, file);
         png_read_info(png, info);
         PngHeader h;
@@ -136,9 +186,51 @@ bool readPlainPng(std::FILE* file, Image& image) {
             ok = true;
         }
     }
-    png_destroy_read_struct(&png, info ? &info : nullptr, nullptr);
     if (!ok) image = Image();
     return ok;
+}
+
+// Encodes quantised samples (uint8, or uint16 in host order) as a plain PNG: grey, grey+alpha, RGB
+// or RGBA by channel count, non-interlaced, no other chunks. Returns false with libpng's message in
+// `message`. Objects with destructors come before setjmp.
+// Compression: OpenImageIO's settings (zlib level 6, Z_DEFAULT_STRATEGY, libpng's adaptive per-row
+// filter), which give the very IDAT bytes it wrote, so files keep their size and deflate time;
+// libpng's own default strategy (Z_FILTERED) made renders ~4% larger. Z_RLE deflates 5-8x faster
+// and made 1024^2 bunny normal maps 0.2-4% smaller, but smooth maps and renders 13-18% larger.
+constexpr int kPngZlibLevel = 6;
+
+bool writePlainPng(std::FILE* file, int width, int height, int channels, int bitDepth, const void* samples,
+                   std::string& message) {
+    PngError error;
+    PngStructs structs(PngStructs::Direction::Write, &error);
+    std::vector<png_bytep> rows;
+    if (!structs.valid()) {
+        message = "cannot set up libpng";
+        return false;
+    }
+    png_structp png = structs.png();
+    png_infop info = structs.info();
+    static constexpr int kColorTypes[] = {PNG_COLOR_TYPE_GRAY, PNG_COLOR_TYPE_GRAY_ALPHA, PNG_COLOR_TYPE_RGB,
+                                          PNG_COLOR_TYPE_RGB_ALPHA};
+    const std::size_t rowBytes = static_cast<std::size_t>(width) * channels * (bitDepth == 16 ? 2 : 1);
+    rows.resize(static_cast<std::size_t>(height));
+    // libpng takes non-const rows but only reads them when writing.
+    auto* bytes = static_cast<png_bytep>(const_cast<void*>(samples));
+    for (int y = 0; y < height; ++y) rows[y] = bytes + y * rowBytes;
+    if (setjmp(png_jmpbuf(png)) != 0) {
+        message = error.message;
+        return false;
+    }
+    png_init_io(png, file);
+    png_set_compression_level(png, kPngZlibLevel);
+    png_set_compression_strategy(png, Z_DEFAULT_STRATEGY);
+    png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), bitDepth,
+                 kColorTypes[channels - 1], PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    if (bitDepth == 16) png_set_swap(png);  // big-endian in the file
+    png_write_image(png, rows.data());
+    png_write_end(png, nullptr);
+    return true;
 }
 
 bool hasPngSignature(std::FILE* file) {
@@ -196,31 +288,83 @@ Image readImageWithOpenImageIO(const std::filesystem::path& path) {
     return image;
 }
 
-void writeImage(const std::filesystem::path& path, const Image& image, PixelFormat format) {
+namespace {
+
+void checkWritable(const std::filesystem::path& path, const Image& image, PixelFormat format) {
     if (image.width <= 0 || image.height <= 0 || image.channels <= 0 ||
         image.pixels.size() != static_cast<std::size_t>(image.width) * image.height * image.channels)
         fail(path, "refusing to write an image with an inconsistent size");
     const std::string ext = lowerExtension(path);
     if (format == PixelFormat::UInt16 && (ext == ".tga" || ext == ".jpg" || ext == ".jpeg"))
         fail(path, "this file format cannot store 16-bit pixels; use .png or .exr");
-    const Backend& b = backend();  // fails before a temporary file exists
+}
+
+// The samples a file stores: rounded to nearest for 8- and 16-bit (nm::quantize), host order.
+struct QuantisedPixels {
     std::vector<std::uint8_t> bytes;
     std::vector<std::uint16_t> shorts;
-    const void* pixels = image.pixels.data();
+    const void* data = nullptr;
+};
+
+void quantiseInto(QuantisedPixels& out, const Image& image, PixelFormat format) {
+    out.data = image.pixels.data();
     if (format == PixelFormat::UInt16) {
-        shorts.resize(image.pixels.size());
-        for (std::size_t i = 0; i < shorts.size(); ++i) shorts[i] = static_cast<std::uint16_t>(quantize(image.pixels[i], format));
-        pixels = shorts.data();
+        out.shorts.resize(image.pixels.size());
+        for (std::size_t i = 0; i < out.shorts.size(); ++i)
+            out.shorts[i] = static_cast<std::uint16_t>(quantize(image.pixels[i], format));
+        out.data = out.shorts.data();
     } else if (format == PixelFormat::UInt8) {
-        bytes.resize(image.pixels.size());
-        for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<std::uint8_t>(quantize(image.pixels[i], format));
-        pixels = bytes.data();
+        out.bytes.resize(image.pixels.size());
+        for (std::size_t i = 0; i < out.bytes.size(); ++i)
+            out.bytes[i] = static_cast<std::uint8_t>(quantize(image.pixels[i], format));
+        out.data = out.bytes.data();
     }
+}
+
+void writeThroughOpenImageIO(const std::filesystem::path& path, const Image& image, PixelFormat format) {
+    const Backend& b = backend();  // fails before a temporary file exists
+    QuantisedPixels pixels;
+    quantiseInto(pixels, image, format);
     writeAtomically(path, [&](const std::filesystem::path& tmp) {
         std::string error;
-        if (!b.write(tmp.c_str(), image.width, image.height, image.channels, static_cast<int>(format), pixels, &error))
+        if (!b.write(tmp.c_str(), image.width, image.height, image.channels, static_cast<int>(format), pixels.data,
+                     &error))
             fail(path, error);
     });
+}
+
+void writeThroughLibpng(const std::filesystem::path& path, const Image& image, PixelFormat format) {
+    QuantisedPixels pixels;
+    quantiseInto(pixels, image, format);
+    writeAtomically(path, [&](const std::filesystem::path& tmp) {
+        std::unique_ptr<std::FILE, FileCloser> file(std::fopen(tmp.c_str(), "wb"));
+        if (!file) fail(path, fmt::format("cannot open the image for writing: {}", std::strerror(errno)));
+        std::string error;
+        if (!writePlainPng(file.get(), image.width, image.height, image.channels,
+                           format == PixelFormat::UInt16 ? 16 : 8, pixels.data, error))
+            fail(path, "cannot write the image: " + error);
+        // Buffered bytes reach the disk (or fail, e.g. when it is full) only here.
+        const bool flushed = std::fflush(file.get()) == 0 && !std::ferror(file.get());
+        const int savedErrno = errno;
+        if (std::fclose(file.release()) != 0 || !flushed)
+            fail(path, fmt::format("cannot write the image: {}", std::strerror(flushed ? errno : savedErrno)));
+    });
+}
+
+}  // namespace
+
+void writeImage(const std::filesystem::path& path, const Image& image, PixelFormat format) {
+    checkWritable(path, image, format);
+    // PNG holds 8 and 16 bits; a float image for .png stays on OpenImageIO, which decides its depth.
+    if (lowerExtension(path) == ".png" && image.channels <= 4 && format != PixelFormat::Float32)
+        writeThroughLibpng(path, image, format);
+    else
+        writeThroughOpenImageIO(path, image, format);
+}
+
+void writeImageWithOpenImageIO(const std::filesystem::path& path, const Image& image, PixelFormat format) {
+    checkWritable(path, image, format);
+    writeThroughOpenImageIO(path, image, format);
 }
 
 }  // namespace nm

@@ -1,7 +1,7 @@
 #pragma once
 // The one image I/O layer: OpenImageIO underneath, loaded on first use, and libpng for plain PNGs
-// (io/image.cpp). Pixels are float, row 0 is the top row, channels interleaved. 8- and 16-bit
-// files map to [0,1].
+// and for 8- and 16-bit PNG writes (io/image.cpp). Pixels are float, row 0 is the top row,
+// channels interleaved. 8- and 16-bit files map to [0,1].
 #include <cstdint>
 #include <filesystem>
 #include <vector>
@@ -45,6 +45,8 @@ void writeImage(const std::filesystem::path& path, const Image& image, PixelForm
 inline void writeImage(const std::filesystem::path& path, const Image& image) {
     writeImage(path, image, defaultFormatFor(path));
 }
+// writeImage through OpenImageIO even for the 8- and 16-bit PNGs libpng encodes (tests compare both).
+void writeImageWithOpenImageIO(const std::filesystem::path& path, const Image& image, PixelFormat format);
 
 // The integer value an 8- or 16-bit file stores for v, exactly as writeImage does it.
 unsigned quantize(float v, PixelFormat format);

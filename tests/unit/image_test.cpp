@@ -3,9 +3,12 @@
 // takes it, and PNGs libpng rejects must fail as OpenImageIO reports them.
 #include <png.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <iterator>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -14,6 +17,7 @@
 
 #include "core/error.h"
 #include "io/image.h"
+#include "support/run_tool.h"
 #include "support/test_data.h"
 
 namespace {
@@ -144,17 +148,133 @@ TEST(Image, EveryPngKindReadsExactlyAsOpenImageIOReadsIt) {
     EXPECT_NE(nm::quantize(rgb16.pixels[1], nm::PixelFormat::UInt16) % 257, 0u);
 }
 
-TEST(Image, PngsWrittenByTheLayerReadBackIdenticallyBothWays) {
+// Values that hit every rounding case of both depths: exact levels, halves, the ends, out of range,
+// NaN and infinities (NaN and below 0 store 0; 1 and above store the maximum).
+nm::Image awkwardImage(int width, int height, int channels) {
+    nm::Image image(width, height, channels);
+    const float specials[] = {0.0f, 1.0f, -0.25f, 1.5f, 0.5f / 255.0f, 1.5f / 255.0f, 0.5f / 65535.0f,
+                              std::nanf(""), std::numeric_limits<float>::infinity(),
+                              -std::numeric_limits<float>::infinity(), 0.5f, 2.4f / 255.0f, 2.6f / 255.0f};
+    for (std::size_t i = 0; i < image.pixels.size(); ++i)
+        image.pixels[i] = i < std::size(specials) ? specials[i] : static_cast<float>((i * 7919) % 10007) / 10006.0f;
+    return image;
+}
+
+const char* depthName(nm::PixelFormat format) { return format == nm::PixelFormat::UInt8 ? "8" : "16"; }
+
+std::uint64_t fileSize(const std::filesystem::path& path) { return std::filesystem::file_size(path); }
+
+TEST(Image, PngsWrittenByLibpngDecodeAsTheOpenImageIOWriterWroteThem) {
     const auto dir = nm::test::scratchDir();
     for (int channels = 1; channels <= 4; ++channels) {
-        nm::Image image(9, 4, channels);
-        for (std::size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = static_cast<float>((i * 37) % 101) / 100.0f;
+        const nm::Image image = awkwardImage(37, 11, channels);
         for (auto format : {nm::PixelFormat::UInt8, nm::PixelFormat::UInt16}) {
-            const auto path = dir / fmt::format("layer{}-{}.png", channels, format == nm::PixelFormat::UInt8 ? 8 : 16);
-            nm::writeImage(path, image, format);
-            expectIdentical(nm::readImage(path), nm::readImageWithOpenImageIO(path), path.filename().string());
+            const std::string name = fmt::format("c{}-{}", channels, depthName(format));
+            const auto ours = dir / (name + ".png"), theirs = dir / (name + "-oiio.png");
+            nm::writeImage(ours, image, format);
+            nm::writeImageWithOpenImageIO(theirs, image, format);
+            const nm::Image viaLibpng = nm::readImage(ours);
+            expectIdentical(viaLibpng, nm::readImageWithOpenImageIO(ours), name + " read both ways");
+            expectIdentical(viaLibpng, nm::readImage(theirs), name + " against the OpenImageIO writer");
+            expectIdentical(viaLibpng, nm::readImageWithOpenImageIO(theirs), name + " against OpenImageIO both ways");
+            // Exactly nm::quantize's values (NaN -> 0), so the writer rounds to nearest as documented.
+            const float scale = format == nm::PixelFormat::UInt8 ? 255.0f : 65535.0f;
+            for (std::size_t i = 0; i < image.pixels.size(); ++i)
+                ASSERT_EQ(viaLibpng.pixels[i], static_cast<float>(nm::quantize(image.pixels[i], format)) * (1.0f / scale))
+                    << name << " value " << i;
+            EXPECT_EQ(viaLibpng.pixels[7], 0.0f) << name << ": NaN stores 0";
+            if (format == nm::PixelFormat::UInt8) {  // to nearest, not down
+                EXPECT_EQ(nm::quantize(viaLibpng.pixels[11], format), 2u) << name;
+                EXPECT_EQ(nm::quantize(viaLibpng.pixels[12], format), 3u) << name;
+            }
         }
     }
+}
+
+TEST(Image, PngWritesKeepTheirSizeComparableToOpenImageIOs) {
+    // A smooth bumpy tangent-space normal map, as bakes write them (16-bit keeps its low bits).
+    const int size = 256;
+    nm::Image map(size, size, 3);
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+            const float dx = 0.3f * std::sin(x * 0.11f) * std::cos(y * 0.05f), dy = 0.3f * std::cos(x * 0.07f + y * 0.13f);
+            const float len = std::sqrt(dx * dx + dy * dy + 1.0f);
+            float* t = map.at(x, y);
+            t[0] = dx / len * 0.5f + 0.5f;
+            t[1] = dy / len * 0.5f + 0.5f;
+            t[2] = 1.0f / len * 0.5f + 0.5f;
+        }
+    const auto dir = nm::test::scratchDir();
+    for (auto format : {nm::PixelFormat::UInt8, nm::PixelFormat::UInt16}) {
+        const auto ours = dir / fmt::format("map{}.png", depthName(format));
+        const auto theirs = dir / fmt::format("map{}-oiio.png", depthName(format));
+        nm::writeImage(ours, map, format);
+        nm::writeImageWithOpenImageIO(theirs, map, format);
+        expectIdentical(nm::readImage(ours), nm::readImage(theirs), ours.filename().string());
+        // Compressed at all (raw RGB is 3 or 6 bytes a texel) and within 2% of what OpenImageIO wrote.
+        const std::uint64_t rawBytes = std::uint64_t(size) * size * (format == nm::PixelFormat::UInt8 ? 3 : 6);
+        EXPECT_LT(fileSize(ours), rawBytes * 9 / 10) << ours.filename();
+        EXPECT_LT(fileSize(ours), fileSize(theirs) * 102 / 100) << ours.filename();
+        EXPECT_GT(fileSize(ours), fileSize(theirs) * 98 / 100) << ours.filename();
+    }
+}
+
+TEST(Image, AFailedPngWriteLeavesNoFileAndNamesIt) {
+    const auto dir = nm::test::scratchDir();
+    const auto locked = dir / "locked";
+    std::filesystem::create_directory(locked);
+    std::filesystem::permissions(locked, std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+    const auto target = locked / "out.png";
+    const nm::Image image(4, 4, 3, 0.5f);
+    bool refused = false;
+    try {
+        nm::writeImage(target, image);
+    } catch (const nm::Error& e) {
+        refused = true;
+        EXPECT_NE(std::string(e.what()).find(target.string()), std::string::npos) << e.what();
+    }
+    std::filesystem::permissions(locked, std::filesystem::perms::owner_all);
+    // Root writes anywhere: then the file must simply be there and whole.
+    if (refused) {
+        EXPECT_TRUE(std::filesystem::is_empty(locked));
+    } else {
+        expectIdentical(nm::readImage(target), nm::readImageWithOpenImageIO(target), "written as root");
+        std::filesystem::remove(target);
+    }
+    // A folder that does not exist fails the same way, for any user.
+    const auto missing = dir / "no-such-folder" / "out.png";
+    EXPECT_THROW(nm::writeImage(missing, image, nm::PixelFormat::UInt16), nm::Error);
+    EXPECT_FALSE(std::filesystem::exists(missing.parent_path()));
+    // A failing write over an existing file leaves the old file as it was.
+    const auto existing = dir / "existing.png";
+    nm::writeImage(existing, image);
+    const auto before = nm::test::readBytes(existing);
+    EXPECT_THROW(nm::writeImage(existing, nm::Image(0, 0, 3)), nm::Error);
+    EXPECT_EQ(nm::test::readBytes(existing), before);
+    std::size_t entries = 0;
+    for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(dir)) ++entries;
+    EXPECT_EQ(entries, 2u) << "only 'locked' and existing.png: no temporary file is left";
+}
+
+// PNG outputs are libpng's alone: `nmkit render -o x.png` never loads the OpenImageIO module, while
+// a TGA output does (which shows that the dynamic loader's report would name it).
+TEST(Image, RenderingToPngLoadsNoOpenImageIO) {
+    const auto dir = nm::test::scratchDir();
+    const auto run = [&](const std::string& output) {
+        return nm::test::runCommand(
+            fmt::format("LD_DEBUG=files {} render --size 64x48 --samples 1 -o {}",
+                        nm::test::quote(std::filesystem::path(NMKIT_BIN_DIR) / "nmkit"), nm::test::quote(dir / output)),
+            dir);
+    };
+    const auto png = run("shot.png");
+    ASSERT_EQ(png.status, 0) << png.output();
+    EXPECT_TRUE(std::filesystem::exists(dir / "shot.png"));
+    EXPECT_NE(png.stderrText.find("file="), std::string::npos) << "the loader reported nothing: LD_DEBUG unsupported?";
+    EXPECT_EQ(png.stderrText.find("nmkit_image_oiio"), std::string::npos) << "the PNG write loaded OpenImageIO";
+    const auto tga = run("shot.tga");
+    ASSERT_EQ(tga.status, 0) << tga.output();
+    EXPECT_NE(tga.stderrText.find("nmkit_image_oiio"), std::string::npos) << "a TGA write should load OpenImageIO";
+    expectIdentical(nm::readImage(dir / "shot.png"), nm::readImage(dir / "shot.tga"), "png and tga renders");
 }
 
 TEST(Image, TruncatedAndMisnamedPngsFailOrReadAsOpenImageIOSays) {
