@@ -241,7 +241,17 @@ TEST(Image, AFailedPngWriteLeavesNoFileAndNamesIt) {
         expectIdentical(nm::readImage(target), nm::readImageWithOpenImageIO(target), "written as root");
         std::filesystem::remove(target);
     }
-    // A folder that does not exist fails the same way, for any user.
+    // A "folder" that is a file, and a folder that does not exist, fail the same way for any user.
+    const auto notAFolder = dir / "plain-file";
+    nm::writeImage(notAFolder.string() + ".png", image);
+    std::filesystem::rename(notAFolder.string() + ".png", notAFolder);
+    try {
+        nm::writeImage(notAFolder / "out.png", image);
+        ADD_FAILURE() << "a write under a plain file succeeded";
+    } catch (const nm::Error& e) {
+        EXPECT_NE(std::string(e.what()).find((notAFolder / "out.png").string()), std::string::npos) << e.what();
+    }
+    EXPECT_TRUE(std::filesystem::is_regular_file(notAFolder));
     const auto missing = dir / "no-such-folder" / "out.png";
     EXPECT_THROW(nm::writeImage(missing, image, nm::PixelFormat::UInt16), nm::Error);
     EXPECT_FALSE(std::filesystem::exists(missing.parent_path()));
@@ -253,7 +263,7 @@ TEST(Image, AFailedPngWriteLeavesNoFileAndNamesIt) {
     EXPECT_EQ(nm::test::readBytes(existing), before);
     std::size_t entries = 0;
     for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(dir)) ++entries;
-    EXPECT_EQ(entries, 2u) << "only 'locked' and existing.png: no temporary file is left";
+    EXPECT_EQ(entries, 3u) << "only 'locked', plain-file and existing.png: no temporary file is left";
 }
 
 // PNG outputs are libpng's alone: `nmkit render -o x.png` never loads the OpenImageIO module, while
