@@ -2,7 +2,8 @@
 // The interface between the image layer (io/image.cpp, linked into every program) and its
 // OpenImageIO back end (io/image_oiio.cpp), a module the layer loads with dlopen on first use:
 // OpenImageIO pulls in ~260 shared libraries that take ~0.3 s to load and relocate, which
-// programs that read no image (or only plain PNGs, see image.cpp) should not pay before main.
+// programs that read no image (or only plain PNGs, and write only PNGs, see image.cpp) should not
+// pay before main.
 // Plain C signatures: no exception crosses the boundary; errors come back as text.
 #include <string>
 

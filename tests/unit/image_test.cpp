@@ -1,6 +1,7 @@
-// The image layer decodes plain PNGs with libpng itself (so the viewer starts without loading
-// OpenImageIO): every PNG kind must read to exactly the values OpenImageIO gives, whichever path
-// takes it, and PNGs libpng rejects must fail as OpenImageIO reports them.
+// The image layer decodes plain PNGs and encodes 8/16-bit PNGs with libpng itself (so the viewer,
+// renders and bakes never load OpenImageIO for them): every PNG kind must read to exactly the values
+// OpenImageIO gives, whichever path takes it, PNGs libpng rejects must fail as OpenImageIO reports
+// them, and libpng's PNGs must decode as those OpenImageIO's writer wrote.
 #include <png.h>
 
 #include <cmath>
