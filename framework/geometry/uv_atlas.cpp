@@ -301,13 +301,19 @@ Stretch triangleStretch(const glm::dvec3& p0, const glm::dvec3& p1, const glm::d
 // ---------------------------------------------------------------------------------------------
 // Flattening one chart.
 
-struct Chart {
+}  // namespace
+
+struct UvChart {
     std::vector<int> faces;
     std::vector<std::uint32_t> vertexWeld;     // local vertex -> welded id
     std::vector<std::array<int, 3>> corners;   // per face, local vertex ids
     std::vector<glm::dvec2> uv;                // per local vertex, area-normalised (uv area = surface area)
     double area = 0.0;
 };
+
+namespace {
+
+using Chart = UvChart;
 
 void localVertices(const Mesh& mesh, const Topology& topo, Chart& chart) {
     std::unordered_map<std::uint32_t, int> local;
@@ -996,13 +1002,18 @@ AtlasQuality measureAtlas(const Mesh& mesh, int size) {
     return q;
 }
 
-UnwrapResult unwrap(const Mesh& mesh, const UnwrapOptions& options) {
-    validate(mesh, "unwrap input");
+std::size_t UvCharts::count() const { return charts ? charts->size() : 0; }
+
+namespace {
+
+void validatePacking(const UnwrapOptions& options) {
     if (options.size < 16 || options.size > 16384)
         throw Error(fmt::format("unwrap: size {} is outside 16..16384", options.size));
     if (options.padding < 0 || options.padding > options.size / 8)
         throw Error(fmt::format("unwrap: padding {} is outside 0..{}", options.padding, options.size / 8));
+}
 
+std::vector<Chart> chartAndFlatten(const Mesh& mesh, const UnwrapOptions& options) {
     constexpr int kNormalSmoothingRounds = 3;
     constexpr std::size_t kSmallChartFaces = 24;
     const Topology topo =
@@ -1017,7 +1028,10 @@ UnwrapResult unwrap(const Mesh& mesh, const UnwrapOptions& options) {
     for (const auto& faces : grown) flattenRecursively(mesh, topo, weldedPos, faces, options.maxChartStretch, charts);
     mergeSmallCharts(mesh, topo, weldedPos, charts, options.maxChartStretch, kSmallChartFaces);
     for (Chart& c : charts) alignToBoundingBox(c);
+    return charts;
+}
 
+UnwrapResult packFlattened(const Mesh& mesh, const std::vector<Chart>& charts, const UnwrapOptions& options) {
     // Largest uniform texel density at which everything still packs (bisection on the fill).
     double surface = 0.0;
     for (const Chart& c : charts) surface += c.area;
@@ -1089,6 +1103,28 @@ UnwrapResult unwrap(const Mesh& mesh, const UnwrapOptions& options) {
     result.quality = measureAtlas(out, options.size);
     result.quality.charts = charts.size();
     return result;
+}
+
+}  // namespace
+
+UvCharts chartMesh(const Mesh& mesh, const UnwrapOptions& options) {
+    validate(mesh, "unwrap input");
+    UvCharts out;
+    out.mesh = mesh;
+    out.charts = std::make_shared<const std::vector<UvChart>>(chartAndFlatten(mesh, options));
+    return out;
+}
+
+UnwrapResult packCharts(const UvCharts& charts, const UnwrapOptions& options) {
+    validatePacking(options);
+    if (!charts.charts) throw Error("unwrap: packCharts needs charts from chartMesh");
+    return packFlattened(charts.mesh, *charts.charts, options);
+}
+
+UnwrapResult unwrap(const Mesh& mesh, const UnwrapOptions& options) {
+    validate(mesh, "unwrap input");
+    validatePacking(options);
+    return packFlattened(mesh, chartAndFlatten(mesh, options), options);
 }
 
 }  // namespace nm

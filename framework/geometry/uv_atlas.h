@@ -2,6 +2,7 @@
 // Automatic uv atlas: charts grown on normal cones (cut at sharp creases), each flattened by
 // least-squares conformal maps, packed into the unit square with gutters at a target texture size.
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/mesh.h"
@@ -32,7 +33,25 @@ struct UnwrapResult {
 
 // Throws nm::Error on an invalid mesh or options, or when the charts cannot be packed.
 // Tangent frames are dropped (they depend on the uvs); positions and normals are kept.
+// Equals packCharts(chartMesh(mesh, options), options).
 UnwrapResult unwrap(const Mesh& mesh, const UnwrapOptions& options = {});
+
+// The two stages of unwrap, so one charting serves several texture sizes: charting and flattening
+// do not depend on the size, packing (texel masks, gutters) does.
+struct UvChart;  // one flattened chart (uv_atlas.cpp)
+struct UvCharts {
+    Mesh mesh;  // the input, as charted
+    std::shared_ptr<const std::vector<UvChart>> charts;
+    std::size_t count() const;
+};
+
+// Charts and flattens `mesh` with the options' angle and stretch limits (size and padding unused).
+// Throws nm::Error on an invalid mesh.
+UvCharts chartMesh(const Mesh& mesh, const UnwrapOptions& options = {});
+
+// Packs charted meshes at the options' size and padding (the other fields unused); any number of
+// sizes from one charting. Throws nm::Error on bad size / padding or when the charts cannot be packed.
+UnwrapResult packCharts(const UvCharts& charts, const UnwrapOptions& options);
 
 // Measures an existing uv layout at `size` x `size` texels (charts = uv-connected components).
 AtlasQuality measureAtlas(const Mesh& mesh, int size);

@@ -1,4 +1,6 @@
 #include <cmath>
+#include <cstring>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -97,8 +99,8 @@ AtlasCheck checkAtlas(const nm::Mesh& m, const std::vector<std::uint32_t>& chart
     return c;
 }
 
-void expectValidAtlas(const nm::Mesh& input, const nm::UnwrapOptions& options, const char* name) {
-    const nm::UnwrapResult r = nm::unwrap(input, options);
+void expectValidAtlas(const nm::Mesh& input, const nm::UnwrapResult& r, const nm::UnwrapOptions& options,
+                      const std::string& name) {
     ASSERT_EQ(r.mesh.triangleCount(), input.triangleCount()) << name;
     ASSERT_EQ(r.mesh.uvs.size(), r.mesh.vertexCount()) << name;
     const AtlasCheck c = checkAtlas(r.mesh, r.chartOfTriangle, options.size, options.padding);
@@ -113,6 +115,23 @@ void expectValidAtlas(const nm::Mesh& input, const nm::UnwrapOptions& options, c
         ASSERT_EQ(r.mesh.positions[r.mesh.indices[i]], input.positions[input.indices[i]]) << name;
     EXPECT_GT(r.quality.utilisation, 0.3) << name;
     EXPECT_LT(r.quality.l2Stretch, 1.35) << name;
+}
+
+void expectValidAtlas(const nm::Mesh& input, const nm::UnwrapOptions& options, const std::string& name) {
+    expectValidAtlas(input, nm::unwrap(input, options), options, name);
+}
+
+// unwrap and chartMesh + packCharts must agree bit for bit.
+void expectSameUnwrap(const nm::UnwrapResult& a, const nm::UnwrapResult& b, const std::string& name) {
+    ASSERT_EQ(a.mesh.indices, b.mesh.indices) << name;
+    ASSERT_EQ(a.mesh.uvs.size(), b.mesh.uvs.size()) << name;
+    EXPECT_EQ(std::memcmp(a.mesh.uvs.data(), b.mesh.uvs.data(), a.mesh.uvs.size() * sizeof(glm::vec2)), 0) << name;
+    EXPECT_EQ(a.mesh.positions, b.mesh.positions) << name;
+    EXPECT_EQ(a.mesh.normals, b.mesh.normals) << name;
+    EXPECT_EQ(a.chartOfTriangle, b.chartOfTriangle) << name;
+    EXPECT_EQ(a.quality.charts, b.quality.charts) << name;
+    EXPECT_EQ(a.quality.utilisation, b.quality.utilisation) << name;
+    EXPECT_EQ(a.quality.l2Stretch, b.quality.l2Stretch) << name;
 }
 
 float bumps(float x, float y) { return 0.15f * std::sin(9.0f * x) * std::cos(7.0f * y); }
@@ -195,4 +214,51 @@ TEST(UvAtlas, CommandWritesAMeshWithUvs) {
     nm::Mesh out = nm::readMesh(dir / "sphere.obj");
     EXPECT_TRUE(out.hasUvs());
     EXPECT_EQ(out.triangleCount(), 24u * 12u * 2u - 2u * 24u);
+}
+
+TEST(UvAtlas, ChartOnceThenPackEqualsUnwrapAtEverySize) {
+    std::vector<std::pair<std::string, nm::Mesh>> meshes{{"torus", nm::test::torus(40, 20, 0.35f)},
+                                                         {"bumpy grid", nm::test::grid(24, bumps)},
+                                                         {"cube", nm::test::cube(6)}};
+    if (std::filesystem::exists(nm::test::sharedData("models/bunny-low-4800.obj")))
+        meshes.emplace_back("bunny", nm::readMesh(nm::test::sharedData("models/bunny-low-4800.obj")));
+    for (const auto& [name, mesh] : meshes) {
+        nm::UnwrapOptions options;
+        options.padding = 3;
+        const nm::UvCharts charts = nm::chartMesh(mesh, options);
+        for (int size : {128, 256, 512, 1024}) {
+            options.size = size;
+            const nm::UnwrapResult packed = nm::packCharts(charts, options);
+            expectSameUnwrap(nm::unwrap(mesh, options), packed, name + " at " + std::to_string(size));
+            EXPECT_EQ(packed.quality.charts, charts.count());
+        }
+    }
+}
+
+TEST(UvAtlas, GuaranteesHoldForOneChartingPackedAtSeveralSizes) {
+    NMKIT_REQUIRE_SHARED("models/bunny-low-4800.obj");
+    const nm::Mesh bunny = nm::readMesh(nm::test::sharedData("models/bunny-low-4800.obj"));
+    nm::UnwrapOptions options;
+    options.padding = 4;
+    const nm::UvCharts charts = nm::chartMesh(bunny, options);
+    double previous = 0.0;
+    for (int size : {256, 512, 1024, 2048}) {
+        options.size = size;
+        const nm::UnwrapResult r = nm::packCharts(charts, options);
+        expectValidAtlas(bunny, r, options, "bunny at " + std::to_string(size));
+        // The same gutter is a smaller share of a larger map.
+        EXPECT_GT(r.quality.utilisation, previous) << size;
+        previous = r.quality.utilisation;
+    }
+}
+
+TEST(UvAtlas, PackChartsRejectsBadSizeOrPadding) {
+    const nm::UvCharts charts = nm::chartMesh(nm::test::cube(2));
+    nm::UnwrapOptions options;
+    options.size = 8;
+    EXPECT_THROW(nm::packCharts(charts, options), nm::Error);
+    options.size = 256;
+    options.padding = 33;
+    EXPECT_THROW(nm::packCharts(charts, options), nm::Error);
+    EXPECT_THROW(nm::packCharts(nm::UvCharts{}, nm::UnwrapOptions{}), nm::Error);
 }

@@ -131,6 +131,7 @@ int run(int argc, char** argv) {
     // grows with the map); the asset is then exactly what was calibrated.
     constexpr int kLargestPack = 512;
     std::map<std::size_t, nm::SimplifyResult> simplified;
+    std::map<std::size_t, nm::UvCharts> charted;  // charting does not depend on the size: once a budget
     std::map<std::pair<std::size_t, int>, std::shared_ptr<const nm::Mesh>> packed;
     auto makeLow = [&](std::size_t triangles, int size) {
         auto it = simplified.find(triangles);
@@ -142,9 +143,11 @@ int run(int argc, char** argv) {
         const int packSize = std::min(size, kLargestPack);
         auto& slot = packed[{triangles, packSize}];
         if (!slot) {
+            auto charts = charted.find(triangles);
+            if (charts == charted.end()) charts = charted.emplace(triangles, nm::chartMesh(it->second.mesh, unwrap)).first;
             nm::UnwrapOptions u = unwrap;
             u.size = packSize;
-            nm::UnwrapResult atlas = nm::unwrap(it->second.mesh, u);
+            nm::UnwrapResult atlas = nm::packCharts(charts->second, u);
             auto low = std::make_shared<nm::Mesh>(std::move(atlas.mesh));
             nm::computeMikkTSpaceTangents(*low);
             slot = low;
