@@ -755,17 +755,26 @@ void rasterConservative(Grid& g, const glm::dvec2& a, const glm::dvec2& b, const
     }
 }
 
+// Square dilation: out(x, y) is set when some g texel lies in [x - 2p, x] x [y - 2p, y] (so out is g
+// grown by p on every side, shifted by +p). Separable, one pass per axis over contiguous rows.
 Grid dilate(const Grid& g, int p) {
-    Grid wide{g.w + 2 * p, g.h, std::vector<std::uint8_t>(static_cast<std::size_t>(g.w + 2 * p) * g.h)};
-    for (int y = 0; y < g.h; ++y)
-        for (int x = 0; x < g.w; ++x)
-            if (g.at(x, y))
-                for (int d = 0; d <= 2 * p; ++d) wide.at(x + d, y) = 1;
-    Grid out{wide.w, g.h + 2 * p, std::vector<std::uint8_t>(static_cast<std::size_t>(wide.w) * (g.h + 2 * p))};
-    for (int y = 0; y < wide.h; ++y)
-        for (int x = 0; x < wide.w; ++x)
-            if (wide.at(x, y))
-                for (int d = 0; d <= 2 * p; ++d) out.at(x, y + d) = 1;
+    const int span = 2 * p, w = g.w + span, h = g.h + span;
+    constexpr int kNever = std::numeric_limits<int>::min() / 2;
+    Grid wide{w, g.h, std::vector<std::uint8_t>(static_cast<std::size_t>(w) * g.h)};
+    for (int y = 0; y < g.h; ++y) {
+        int last = kNever;  // last set column of g in this row
+        for (int x = 0; x < w; ++x) {
+            if (x < g.w && g.at(x, y)) last = x;
+            wide.at(x, y) = x - last <= span;
+        }
+    }
+    Grid out{w, h, std::vector<std::uint8_t>(static_cast<std::size_t>(w) * h)};
+    std::vector<int> lastRow(w, kNever);  // per column, the last set row of `wide`
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            if (y < g.h && wide.at(x, y)) lastRow[x] = y;
+            out.at(x, y) = y - lastRow[x] <= span;
+        }
     return out;
 }
 
@@ -905,11 +914,13 @@ bool pack(const std::vector<Chart>& charts, double scale, int size, int padding,
         for (const auto& c : chart.corners)
             rasterConservative(g, chart.uv[c[0]] * p.scale + p.offset, chart.uv[c[1]] * p.scale + p.offset,
                                chart.uv[c[2]] * p.scale + p.offset);
+        // The square dilation commutes with the quarter turns: dilate once.
+        Grid keepOut = dilate(g, padding);
         for (int r = 0; r < 4; ++r) {
-            if (r > 0) g = rotate90(g);
-            variants[i][r].coverage = g;
+            if (r > 0) g = rotate90(g), keepOut = rotate90(keepOut);
             variants[i][r].cover = runsOf(g);
-            variants[i][r].keepOut = runsOf(dilate(g, padding));
+            variants[i][r].keepOut = runsOf(keepOut);
+            variants[i][r].coverage = g;
         }
         keepOutArea[i] = static_cast<double>(p.w0 + 2 * padding) * (p.h0 + 2 * padding);
         order[i] = i;
