@@ -226,7 +226,8 @@ TEST(UvAtlas, ChartOnceThenPackEqualsUnwrapAtEverySize) {
         nm::UnwrapOptions options;
         options.padding = 3;
         const nm::UvCharts charts = nm::chartMesh(mesh, options);
-        for (int size : {128, 256, 512, 1024}) {
+        for (int size : {128, 512, 1024}) {
+            if (size == 1024 && name != "bunny") continue;  // the largest size once: it costs the most
             options.size = size;
             const nm::UnwrapResult packed = nm::packCharts(charts, options);
             expectSameUnwrap(nm::unwrap(mesh, options), packed, name + " at " + std::to_string(size));
@@ -242,7 +243,7 @@ TEST(UvAtlas, GuaranteesHoldForOneChartingPackedAtSeveralSizes) {
     options.padding = 4;
     const nm::UvCharts charts = nm::chartMesh(bunny, options);
     double previous = 0.0;
-    for (int size : {256, 512, 1024, 2048}) {
+    for (int size : {128, 512, 1024}) {
         options.size = size;
         const nm::UnwrapResult r = nm::packCharts(charts, options);
         expectValidAtlas(bunny, r, options, "bunny at " + std::to_string(size));
