@@ -38,7 +38,30 @@ void unwrapMesh(benchmark::State& state, const char* relative, std::size_t trian
     state.counters["area_dist"] = q.areaDistortion;
 }
 
+// The --target-error calibration's pattern: one LOD at 128^2, 256^2 and 512^2, unwrapped from scratch each
+// time or charted once and packed per size (the layouts are the same).
+void threeSizes(benchmark::State& state, bool chartOnce) {
+    if (!std::filesystem::exists(std::filesystem::path(NMKIT_SHARED_DATA) / "models/stanford-bunny.obj")) {
+        state.SkipWithError("shared data not present");
+        return;
+    }
+    const nm::Mesh mesh = load("models/stanford-bunny.obj", 2000);
+    nm::UnwrapOptions options;
+    double utilisation = 0.0;
+    for (auto _ : state) {
+        const nm::UvCharts charts = chartOnce ? nm::chartMesh(mesh, options) : nm::UvCharts{};
+        for (int size : {128, 256, 512}) {
+            options.size = size;
+            utilisation = (chartOnce ? nm::packCharts(charts, options) : nm::unwrap(mesh, options)).quality.utilisation;
+        }
+    }
+    state.counters["utilisation_512"] = utilisation;
+}
+
 }  // namespace
+
+BENCHMARK_CAPTURE(threeSizes, bunny_2000_unwrap_each, false)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(threeSizes, bunny_2000_chart_once, true)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 #define UNWRAP_CASE(name, file, triangles, padding)                                              \
     BENCHMARK_CAPTURE(unwrapMesh, name, file, triangles, padding)->Unit(benchmark::kSecond)->Iterations(1)
