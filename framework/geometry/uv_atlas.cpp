@@ -301,13 +301,19 @@ Stretch triangleStretch(const glm::dvec3& p0, const glm::dvec3& p1, const glm::d
 // ---------------------------------------------------------------------------------------------
 // Flattening one chart.
 
-struct Chart {
+}  // namespace
+
+struct UvChart {
     std::vector<int> faces;
     std::vector<std::uint32_t> vertexWeld;     // local vertex -> welded id
     std::vector<std::array<int, 3>> corners;   // per face, local vertex ids
     std::vector<glm::dvec2> uv;                // per local vertex, area-normalised (uv area = surface area)
     double area = 0.0;
 };
+
+namespace {
+
+using Chart = UvChart;
 
 void localVertices(const Mesh& mesh, const Topology& topo, Chart& chart) {
     std::unordered_map<std::uint32_t, int> local;
@@ -749,17 +755,26 @@ void rasterConservative(Grid& g, const glm::dvec2& a, const glm::dvec2& b, const
     }
 }
 
+// Square dilation: out(x, y) is set when some g texel lies in [x - 2p, x] x [y - 2p, y] (so out is g
+// grown by p on every side, shifted by +p). Separable, one pass per axis over contiguous rows.
 Grid dilate(const Grid& g, int p) {
-    Grid wide{g.w + 2 * p, g.h, std::vector<std::uint8_t>(static_cast<std::size_t>(g.w + 2 * p) * g.h)};
-    for (int y = 0; y < g.h; ++y)
-        for (int x = 0; x < g.w; ++x)
-            if (g.at(x, y))
-                for (int d = 0; d <= 2 * p; ++d) wide.at(x + d, y) = 1;
-    Grid out{wide.w, g.h + 2 * p, std::vector<std::uint8_t>(static_cast<std::size_t>(wide.w) * (g.h + 2 * p))};
-    for (int y = 0; y < wide.h; ++y)
-        for (int x = 0; x < wide.w; ++x)
-            if (wide.at(x, y))
-                for (int d = 0; d <= 2 * p; ++d) out.at(x, y + d) = 1;
+    const int span = 2 * p, w = g.w + span, h = g.h + span;
+    constexpr int kNever = std::numeric_limits<int>::min() / 2;
+    Grid wide{w, g.h, std::vector<std::uint8_t>(static_cast<std::size_t>(w) * g.h)};
+    for (int y = 0; y < g.h; ++y) {
+        int last = kNever;  // last set column of g in this row
+        for (int x = 0; x < w; ++x) {
+            if (x < g.w && g.at(x, y)) last = x;
+            wide.at(x, y) = x - last <= span;
+        }
+    }
+    Grid out{w, h, std::vector<std::uint8_t>(static_cast<std::size_t>(w) * h)};
+    std::vector<int> lastRow(w, kNever);  // per column, the last set row of `wide`
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            if (y < g.h && wide.at(x, y)) lastRow[x] = y;
+            out.at(x, y) = y - lastRow[x] <= span;
+        }
     return out;
 }
 
@@ -899,11 +914,13 @@ bool pack(const std::vector<Chart>& charts, double scale, int size, int padding,
         for (const auto& c : chart.corners)
             rasterConservative(g, chart.uv[c[0]] * p.scale + p.offset, chart.uv[c[1]] * p.scale + p.offset,
                                chart.uv[c[2]] * p.scale + p.offset);
+        // The square dilation commutes with the quarter turns: dilate once.
+        Grid keepOut = dilate(g, padding);
         for (int r = 0; r < 4; ++r) {
-            if (r > 0) g = rotate90(g);
-            variants[i][r].coverage = g;
+            if (r > 0) g = rotate90(g), keepOut = rotate90(keepOut);
             variants[i][r].cover = runsOf(g);
-            variants[i][r].keepOut = runsOf(dilate(g, padding));
+            variants[i][r].keepOut = runsOf(keepOut);
+            variants[i][r].coverage = g;
         }
         keepOutArea[i] = static_cast<double>(p.w0 + 2 * padding) * (p.h0 + 2 * padding);
         order[i] = i;
@@ -996,13 +1013,18 @@ AtlasQuality measureAtlas(const Mesh& mesh, int size) {
     return q;
 }
 
-UnwrapResult unwrap(const Mesh& mesh, const UnwrapOptions& options) {
-    validate(mesh, "unwrap input");
+std::size_t UvCharts::count() const { return charts ? charts->size() : 0; }
+
+namespace {
+
+void validatePacking(const UnwrapOptions& options) {
     if (options.size < 16 || options.size > 16384)
         throw Error(fmt::format("unwrap: size {} is outside 16..16384", options.size));
     if (options.padding < 0 || options.padding > options.size / 8)
         throw Error(fmt::format("unwrap: padding {} is outside 0..{}", options.padding, options.size / 8));
+}
 
+std::vector<Chart> chartAndFlatten(const Mesh& mesh, const UnwrapOptions& options) {
     constexpr int kNormalSmoothingRounds = 3;
     constexpr std::size_t kSmallChartFaces = 24;
     const Topology topo =
@@ -1017,7 +1039,10 @@ UnwrapResult unwrap(const Mesh& mesh, const UnwrapOptions& options) {
     for (const auto& faces : grown) flattenRecursively(mesh, topo, weldedPos, faces, options.maxChartStretch, charts);
     mergeSmallCharts(mesh, topo, weldedPos, charts, options.maxChartStretch, kSmallChartFaces);
     for (Chart& c : charts) alignToBoundingBox(c);
+    return charts;
+}
 
+UnwrapResult packFlattened(const Mesh& mesh, const std::vector<Chart>& charts, const UnwrapOptions& options) {
     // Largest uniform texel density at which everything still packs (bisection on the fill).
     double surface = 0.0;
     for (const Chart& c : charts) surface += c.area;
@@ -1089,6 +1114,28 @@ UnwrapResult unwrap(const Mesh& mesh, const UnwrapOptions& options) {
     result.quality = measureAtlas(out, options.size);
     result.quality.charts = charts.size();
     return result;
+}
+
+}  // namespace
+
+UvCharts chartMesh(const Mesh& mesh, const UnwrapOptions& options) {
+    validate(mesh, "unwrap input");
+    UvCharts out;
+    out.mesh = mesh;
+    out.charts = std::make_shared<const std::vector<UvChart>>(chartAndFlatten(mesh, options));
+    return out;
+}
+
+UnwrapResult packCharts(const UvCharts& charts, const UnwrapOptions& options) {
+    validatePacking(options);
+    if (!charts.charts) throw Error("unwrap: packCharts needs charts from chartMesh");
+    return packFlattened(charts.mesh, *charts.charts, options);
+}
+
+UnwrapResult unwrap(const Mesh& mesh, const UnwrapOptions& options) {
+    validate(mesh, "unwrap input");
+    validatePacking(options);
+    return packFlattened(mesh, chartAndFlatten(mesh, options), options);
 }
 
 }  // namespace nm
