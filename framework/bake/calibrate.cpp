@@ -323,7 +323,20 @@ std::string Calibration::json() const {
         if (ch == '"' || ch == '\\') escaped += '\\';
         escaped += ch;
     }
-    return out + fmt::format("], \"why\": \"{}\", \"seconds\": {:.4f}}}", escaped, seconds);
+    out += fmt::format("], \"why\": \"{}\", \"seconds\": {:.4f}", escaped, seconds);
+    if (finalCheck)
+        out += fmt::format(", \"final_mean_degrees\": {:.4f}, \"final_p95_degrees\": {:.4f}", finalCheck->meanDegrees,
+                           finalCheck->p95Degrees);
+    return out + "}";
+}
+
+AssetError checkFinishedAsset(const PreparedHigh& high, const Mesh& low, const Maps& maps, Space space,
+                              TangentConvention tangents, int quantisationLevels) {
+    AssetErrorOptions check;
+    check.seed = 2;  // the calibration's points have seed 1
+    check.points = 16384;
+    check.quantisationLevels = quantisationLevels;
+    return measureAssetError(low, probeLowPoly(high.mesh(), low, check), maps, space, tangents, quantisationLevels);
 }
 
 namespace {

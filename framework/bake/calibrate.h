@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -94,8 +95,14 @@ struct Calibration {
     std::shared_ptr<const Mesh> chosenLow;
     double seconds = 0.0;
     std::string report;  // one line per candidate, then the decision
+    std::optional<AssetError> finalCheck;  // checkFinishedAsset() of what was baked, when measured
     std::string json() const;
 };
+
+// The finished asset measured again at 16,384 points other than the calibration's: what the target
+// promised. `quantisationLevels` as the map file stores it (see AssetErrorOptions).
+AssetError checkFinishedAsset(const PreparedHigh& high, const Mesh& low, const Maps& maps, Space space,
+                              TangentConvention tangents, int quantisationLevels);
 
 // Returns the low-poly mesh (uvs and, for tangent space, tangent frames) for a triangle budget and a map
 // size; the calibration asks each pair once. nmkit bake returns its one mesh for any pair.

@@ -3,6 +3,7 @@
 // of the image, tangent-space green is +B (+Y up), and vectors are encoded as n * 0.5 + 0.5.
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -178,7 +179,8 @@ int run(int argc, char** argv) {
     if (isatty(fileno(stderr)) && !json) s.progress = printProgress;
 
     std::unique_ptr<nm::bake::PreparedHigh> prepared;
-    std::string calibrationJson;
+    std::optional<nm::bake::Calibration> calibration;
+    const int storedLevels = nm::lowerExtension(outPath) == ".exr" ? 0 : sixteen ? 65535 : 255;
     if (targetError != 0.0) {
         prepared = std::make_unique<nm::bake::PreparedHigh>(high);
         nm::bake::CalibrationOptions options;
@@ -193,13 +195,11 @@ int run(int argc, char** argv) {
             options.sizes = {128, 256, 512, 1024, 2048};
         }
         if (samplesGiven) options.samples = {s.samples};
-        const std::string outExt = nm::lowerExtension(outPath);
-        options.error.quantisationLevels = outExt == ".exr" ? 0 : sixteen ? 65535 : 255;
+        options.error.quantisationLevels = storedLevels;
         const auto lowShared = std::shared_ptr<const nm::Mesh>(&low, [](const nm::Mesh*) {});  // the one layout
-        const nm::bake::Calibration c =
-            nm::bake::calibrate(*prepared, [&](std::size_t, int) { return lowShared; }, s, options);
+        const nm::bake::Calibration& c =
+            calibration.emplace(nm::bake::calibrate(*prepared, [&](std::size_t, int) { return lowShared; }, s, options));
         if (!json) std::fputs(c.report.c_str(), stderr);
-        calibrationJson = c.json();
         s.width = s.height = c.chosen.size;
         s.samples = c.chosen.samples;
         if (options.chooseRays) {
@@ -210,15 +210,8 @@ int run(int argc, char** argv) {
     nm::bake::Stats stats;
     const nm::bake::Maps maps = prepared ? nm::bake::bake(low, *prepared, s, &stats) : nm::bake::bake(low, high, s, &stats);
     if (prepared) {
-        // The finished map at other points than the calibration's: what the target promised.
-        nm::bake::AssetErrorOptions check;
-        check.seed = 2;
-        check.points = 16384;
-        check.quantisationLevels = nm::lowerExtension(outPath) == ".exr" ? 0 : sixteen ? 65535 : 255;
-        const nm::bake::AssetError e = nm::bake::measureAssetError(
-            low, nm::bake::probeLowPoly(prepared->mesh(), low, check), maps, s.space, s.tangents, check.quantisationLevels);
-        calibrationJson.insert(calibrationJson.size() - 1, fmt::format(", \"final_mean_degrees\": {:.4f}, \"final_p95_degrees\": {:.4f}",
-                                                                        e.meanDegrees, e.p95Degrees));
+        const nm::bake::AssetError& e = *(calibration->finalCheck =
+                                                nm::bake::checkFinishedAsset(*prepared, low, maps, s.space, s.tangents, storedLevels));
         if (!json)
             std::fprintf(stderr, "check: the finished map at %zu other points: mean %.3f deg, p95 %.2f deg (target %g)\n",
                          e.points, e.meanDegrees, e.p95Degrees, targetError);
@@ -253,7 +246,7 @@ int run(int argc, char** argv) {
                     (unsigned long long)stats.occlusionRays, (unsigned long long)stats.escapedRays,
                     (unsigned long long)stats.degenerateUvTriangles, (unsigned long long)stats.degenerateFrames,
                     nm::tangentConventionName(s.tangents), static_cast<double>(range), stats.seconds,
-                    calibrationJson.empty() ? "" : (", \"calibration\": " + calibrationJson).c_str());
+                    calibration ? (", \"calibration\": " + calibration->json()).c_str() : "");
     } else {
         std::fprintf(stderr, "baked %dx%d: %llu texels covered, %llu hits, %llu misses, %.2f s\n", s.width, s.height,
                      (unsigned long long)stats.coveredTexels, (unsigned long long)stats.hits,

@@ -2,9 +2,10 @@
 // From a high-poly mesh to a ready asset: simplify -> unwrap -> MikkTSpace tangents -> bake (tangent-space
 // normals, occlusion, bent normals) -> glTF with the maps as its material's textures.
 #include <chrono>
+#include <cstdio>
 #include <map>
 #include <memory>
-#include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -157,7 +158,7 @@ int run(int argc, char** argv) {
 
     std::shared_ptr<const nm::Mesh> lowPtr;
     std::unique_ptr<nm::bake::PreparedHigh> prepared;
-    std::string calibrationJson;
+    std::optional<nm::bake::Calibration> calibration;
     std::size_t budget = simplify.targetTriangles;
     if (targetError != 0.0) {
         prepared = std::make_unique<nm::bake::PreparedHigh>(high);
@@ -169,9 +170,8 @@ int run(int argc, char** argv) {
         options.triangles = trianglesGiven ? std::vector<std::size_t>{simplify.targetTriangles} : budgetsBelow(high.triangleCount());
         if (sizeGiven) options.sizes = {unwrap.size};
         else options.sizes = {128, 256, 512, 1024, 2048};
-        const nm::bake::Calibration c = nm::bake::calibrate(*prepared, makeLow, settings, options);
+        const nm::bake::Calibration& c = calibration.emplace(nm::bake::calibrate(*prepared, makeLow, settings, options));
         if (!json) std::fputs(c.report.c_str(), stderr);
-        calibrationJson = c.json();
         lowPtr = c.chosenLow;
         unwrap.size = settings.width = settings.height = c.chosen.size;
         settings.samples = c.chosen.samples;
@@ -211,14 +211,9 @@ int run(int argc, char** argv) {
     stages.done("bake", fmt::format("{} texels, {} hits, {} misses, {} occlusion rays", stats.coveredTexels,
                                     stats.hits, stats.misses, stats.occlusionRays));
     if (prepared) {
-        // The finished asset at other points than the calibration's: what the target promised.
-        nm::bake::AssetErrorOptions check;
-        check.seed = 2;
-        check.points = 16384;
-        const nm::bake::AssetError e = nm::bake::measureAssetError(
-            low, nm::bake::probeLowPoly(prepared->mesh(), low, check), maps, settings.space, settings.tangents, check.quantisationLevels);
-        calibrationJson.insert(calibrationJson.size() - 1, fmt::format(", \"final_mean_degrees\": {:.4f}, \"final_p95_degrees\": {:.4f}",
-                                                                        e.meanDegrees, e.p95Degrees));
+        // The maps are written as 8-bit PNGs.
+        const nm::bake::AssetError& e = *(calibration->finalCheck = nm::bake::checkFinishedAsset(
+                                              *prepared, low, maps, settings.space, settings.tangents, 255));
         stages.done("check", fmt::format("the finished asset at {} other points: mean {:.3f} deg, p95 {:.2f} deg (target {:.3g})",
                                          e.points, e.meanDegrees, e.p95Degrees, targetError));
     }
@@ -243,7 +238,7 @@ int run(int argc, char** argv) {
     stages.done("export", output);
     if (json) {
         std::string out = stages.json();
-        if (!calibrationJson.empty()) out = "{\"stages\": " + out + ", \"calibration\": " + calibrationJson + "}";
+        if (calibration) out = "{\"stages\": " + out + ", \"calibration\": " + calibration->json() + "}";
         std::printf("%s\n", out.c_str());
     }
     return 0;
