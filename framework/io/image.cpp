@@ -12,6 +12,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <bit>
 #include <cerrno>
 #include <cmath>
 #include <csetjmp>
@@ -70,9 +71,18 @@ Backend loadBackend() {
     throw Error("image I/O: cannot load the OpenImageIO back end (set NMKIT_IMAGE_PLUGIN to its path); tried:" + tried);
 }
 
-const Backend& backend() {
+const Backend& loadedBackend() {
     static const Backend b = loadBackend();  // thread-safe, once
     return b;
+}
+
+// The back end, or an error naming the image it was needed for.
+const Backend& backend(const std::filesystem::path& image) {
+    try {
+        return loadedBackend();
+    } catch (const Error& e) {
+        fail(image, e.what());
+    }
 }
 
 struct FileCloser {
@@ -158,7 +168,7 @@ bool readPlainPng(std::FILE* file, Image& image) {
             h.height <= kMaxImageSide) {
             const int w = static_cast<int>(h.width), ht = static_cast<int>(h.height);
             image = Image(w, ht, h.channels);
-            if (h.bitDepth == 16) png_set_swap(png);  // big-endian in the file
+            if (h.bitDepth == 16 && std::endian::native == std::endian::little) png_set_swap(png);  // big-endian in the file
             png_set_interlace_handling(png);
             png_read_update_info(png, info);
             const std::size_t rowValues = static_cast<std::size_t>(w) * h.channels;
@@ -167,6 +177,8 @@ bool readPlainPng(std::FILE* file, Image& image) {
             auto* bytes = reinterpret_cast<png_bytep>(image.pixels.data());
             rows.resize(h.height);
             const std::size_t rowBytes = rowValues * (h.bitDepth == 16 ? 2 : 1);
+            // The rows are decoded into this buffer: libpng must agree on their size.
+            if (png_get_rowbytes(png, info) != rowBytes) png_longjmp(png, 1);
             for (int y = 0; y < ht; ++y) rows[y] = bytes + y * rowBytes;
             png_read_image(png, rows.data());
             png_read_end(png, nullptr);
@@ -228,7 +240,7 @@ bool writePlainPng(std::FILE* file, int width, int height, int channels, int bit
     png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), bitDepth,
                  kColorTypes[channels - 1], PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(png, info);
-    if (bitDepth == 16) png_set_swap(png);  // big-endian in the file
+    if (bitDepth == 16 && std::endian::native == std::endian::little) png_set_swap(png);  // big-endian in the file
     png_write_image(png, rows.data());
     png_write_end(png, nullptr);
     return true;
@@ -283,7 +295,7 @@ Image readImageWithOpenImageIO(const std::filesystem::path& path) {
     checkHeaderBeforeDecoding(path);
     Image image;
     std::string error;
-    if (!backend().read(path.c_str(), &image, &error)) fail(path, error);
+    if (!backend(path).read(path.c_str(), &image, &error)) fail(path, error);
     for (float v : image.pixels)
         if (!std::isfinite(v)) fail(path, "the image holds a NaN or infinite value");
     return image;
@@ -323,7 +335,7 @@ void quantiseInto(QuantisedPixels& out, const Image& image, PixelFormat format) 
 }
 
 void writeThroughOpenImageIO(const std::filesystem::path& path, const Image& image, PixelFormat format) {
-    const Backend& b = backend();  // fails before a temporary file exists
+    const Backend& b = backend(path);  // fails before a temporary file exists
     QuantisedPixels pixels;
     quantiseInto(pixels, image, format);
     writeAtomically(path, [&](const std::filesystem::path& tmp) {
