@@ -43,6 +43,18 @@ const nm::app::SceneData& defaultScene() {
     return scene;
 }
 
+// Offscreen at the test size, one sample, no overlay, the last frame written to `screenshot`.
+nm::app::ViewerOptions headless(const std::filesystem::path& screenshot) {
+    nm::app::ViewerOptions o;
+    o.width = kWidth;
+    o.height = kHeight;
+    o.samples = 1;
+    o.offscreen = true;
+    o.noOverlay = true;
+    o.screenshot = screenshot.string();
+    return o;
+}
+
 // The viewer on the default scene, offscreen, after `keys`; returns its last frame.
 nm::Image viewOffscreen(const std::string& keys, nm::app::ViewerOptions o = {},
                         const nm::app::SceneData* scene = nullptr) {
@@ -291,13 +303,7 @@ TEST(ViewerOffscreen, UnknownStartEffectAndMissingMapsFail) {
 TEST(ViewerOffscreen, DroppedMeshesAndMapsAreLoadedAndBadFilesOnlyReported) {
     NMKIT_REQUIRE_SHARED("ati/CarLow.nmf");
     const auto dir = nm::test::scratchDir();
-    nm::app::ViewerOptions o;
-    o.width = kWidth;
-    o.height = kHeight;
-    o.samples = 1;
-    o.offscreen = true;
-    o.noOverlay = true;
-    o.screenshot = (dir / "car.png").string();
+    nm::app::ViewerOptions o = headless(dir / "car.png");
     nm::app::Viewer viewer(defaultScene(), o);
     viewer.load({(dir / "missing.obj").string(), nm::test::sharedData("ati/CarLow.nmf").string(),
                  nm::test::sharedData("ati/CarNormalsWS.tga").string()});
@@ -464,13 +470,7 @@ TEST(ViewerOffscreen, LoadPromptTypesTextLoadsOnEnterAndKeepsTheSceneOnErrors) {
     const std::string bunny = nm::test::sharedData("models/bunny-low-4800.obj").string();
     if (!std::filesystem::exists(bunny)) GTEST_SKIP() << "no shared data";
     const auto shot = nm::test::scratchDir() / "prompt.png";
-    nm::app::ViewerOptions o;
-    o.width = kWidth;
-    o.height = kHeight;
-    o.samples = 1;
-    o.offscreen = true;
-    o.noOverlay = true;
-    o.screenshot = shot.string();
+    nm::app::ViewerOptions o = headless(shot);
     auto type = [](nm::app::Viewer& v, const std::string& text) {
         for (unsigned char c : text) v.handleChar(c);
     };
