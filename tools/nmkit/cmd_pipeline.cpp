@@ -3,7 +3,7 @@
 // normals, occlusion, bent normals) -> glTF with the maps as its material's textures.
 #include <chrono>
 #include <cstdio>
-#include <map>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -17,6 +17,7 @@
 #include "core/args.h"
 #include "core/error.h"
 #include "core/path_util.h"
+#include "geometry/low_poly_candidates.h"
 #include "geometry/mikktspace_tangents.h"
 #include "geometry/simplify.h"
 #include "geometry/uv_atlas.h"
@@ -126,36 +127,7 @@ int run(int argc, char** argv) {
     settings.bentRays = bent ? (occlusionRays > 0 ? occlusionRays : 261) : 0;
     settings.dilate = std::max(2, unwrap.padding);
 
-    // simplify -> unwrap -> MikkTSpace: the low-poly mesh for a budget and a map size. Packing at large
-    // sizes costs seconds (1.6 s at 1024^2, 9 s at 2048^2 for the bunny at 2k triangles), so the
-    // calibration packs at most at kLargestPack and larger maps take that layout as it is (its padding
-    // grows with the map); the asset is then exactly what was calibrated.
-    constexpr int kLargestPack = 512;
-    std::map<std::size_t, nm::SimplifyResult> simplified;
-    std::map<std::size_t, nm::UvCharts> charted;  // charting does not depend on the size: once a budget
-    std::map<std::pair<std::size_t, int>, std::shared_ptr<const nm::Mesh>> packed;
-    auto makeLow = [&](std::size_t triangles, int size) {
-        auto it = simplified.find(triangles);
-        if (it == simplified.end()) {
-            nm::SimplifyOptions o = simplify;
-            o.targetTriangles = triangles;
-            it = simplified.emplace(triangles, nm::simplify(high, o)).first;
-        }
-        const int packSize = std::min(size, kLargestPack);
-        auto& slot = packed[{triangles, packSize}];
-        if (!slot) {
-            auto charts = charted.find(triangles);
-            if (charts == charted.end()) charts = charted.emplace(triangles, nm::chartMesh(it->second.mesh, unwrap)).first;
-            nm::UnwrapOptions u = unwrap;
-            u.size = packSize;
-            nm::UnwrapResult atlas = nm::packCharts(charts->second, u);
-            auto low = std::make_shared<nm::Mesh>(std::move(atlas.mesh));
-            nm::computeMikkTSpaceTangents(*low);
-            slot = low;
-        }
-        return slot;
-    };
-
+    nm::LowPolyCandidates candidates(high, simplify, unwrap);
     std::shared_ptr<const nm::Mesh> lowPtr;
     std::unique_ptr<nm::bake::PreparedHigh> prepared;
     std::optional<nm::bake::Calibration> calibration;
@@ -170,7 +142,7 @@ int run(int argc, char** argv) {
         options.triangles = trianglesGiven ? std::vector<std::size_t>{simplify.targetTriangles} : budgetsBelow(high.triangleCount());
         if (sizeGiven) options.sizes = {unwrap.size};
         else options.sizes = {128, 256, 512, 1024, 2048};
-        const nm::bake::Calibration& c = calibration.emplace(nm::bake::calibrate(*prepared, makeLow, settings, options));
+        const nm::bake::Calibration& c = calibration.emplace(nm::bake::calibrate(*prepared, std::ref(candidates), settings, options));
         if (!json) std::fputs(c.report.c_str(), stderr);
         lowPtr = c.chosenLow;
         unwrap.size = settings.width = settings.height = c.chosen.size;
@@ -183,11 +155,9 @@ int run(int argc, char** argv) {
         stages.done("calibrate", fmt::format("{} candidates, chose {} triangles, {}^2, {} samples/texel{}", c.candidates.size(),
                                              c.chosen.triangles, c.chosen.size, c.chosen.samples,
                                              chooseRays ? fmt::format(", {} rays", c.chosenRays) : ""));
-    } else {
-        simplified.emplace(budget, nm::simplify(high, simplify));
     }
     // With --target-error these ran inside the calibration (its time); the lines say what was kept.
-    const nm::SimplifyResult& simple = simplified.at(budget);
+    const nm::SimplifyResult& simple = candidates.simplified(budget);
     stages.done("simplify", fmt::format("{} -> {} triangles, geometric error {:.3g}", high.triangleCount(),
                                         simple.mesh.triangleCount(), simple.absoluteError));
     if (!lowPtr) {
