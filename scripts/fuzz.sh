@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (clang, AddressSanitizer + UndefinedBehaviorSanitizer) into build-fuzz/
 # and runs each for a bounded time. Fails when any target finds a crash, leak, sanitizer report or bug.
-#   NMKIT_FUZZ_SECONDS   seconds per target (default 60)
+#   NMKIT_FUZZ_SECONDS   seconds per target (default 60; no time limit when NMKIT_FUZZ_RUNS is set)
+#   NMKIT_FUZZ_RUNS      stop each target after this many executions instead (e.g. 10000000)
 #   NMKIT_FUZZ_TARGETS   which targets (default: every fuzz/fuzz_*.cpp)
 #   NMKIT_FUZZ_JOBS      parallel fuzzing processes per target (default 1)
 # The corpus of each target grows in build-fuzz/corpus/TARGET (seeds: build-fuzz/seeds/, from
@@ -10,7 +11,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh fuzz
-seconds="${NMKIT_FUZZ_SECONDS:-60}"
+max_runs="${NMKIT_FUZZ_RUNS:-}"
+if [ -n "$max_runs" ]; then seconds="${NMKIT_FUZZ_SECONDS:-0}"; else seconds="${NMKIT_FUZZ_SECONDS:-60}"; fi
 jobs="${NMKIT_FUZZ_JOBS:-1}"
 shared="$(pwd)/../shared/data"
 
@@ -37,8 +39,9 @@ for t in $targets; do
   extra=()
   [ -f "fuzz/$kind.dict" ] && extra+=("-dict=fuzz/$kind.dict")
   [ "$jobs" -gt 1 ] && extra+=("-fork=$jobs")
+  [ -n "$max_runs" ] && extra+=("-runs=$max_runs")
   log="build-fuzz/logs/$t.log"
-  echo "== $t: ${seconds}s"
+  if [ -n "$max_runs" ]; then echo "== $t: $max_runs executions"; else echo "== $t: ${seconds}s"; fi
   if build-fuzz/bin/"$t" -max_total_time="$seconds" -max_len=8192 -timeout=30 -rss_limit_mb=4096 \
       -print_final_stats=1 -artifact_prefix="build-fuzz/artifacts/$t-" "${extra[@]}" \
       "$corpus" $seeds >"$log" 2>&1; then
