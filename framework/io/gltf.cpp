@@ -46,11 +46,10 @@ public:
                                     "float or normalized integers",
                                     what, index));
         const int components = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type));
-        std::vector<float> out(a.count * components, 0.0f);
         const unsigned char* base = nullptr;
         std::size_t stride = 0;
         locate(a, index, what, base, stride);
-        if (!base) return out;  // no bufferView: all zeros
+        std::vector<float> out(a.count * components, 0.0f);
         const std::size_t componentBytes = componentSize(a, index, what);
         for (std::size_t i = 0; i < a.count; ++i)
             for (int c = 0; c < components; ++c)
@@ -67,11 +66,10 @@ public:
             a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
             fail(path_, fmt::format("{} (accessor {}) has component type {}; expected unsigned byte, short or int",
                                     what, index, a.componentType));
-        std::vector<std::uint32_t> out(a.count, 0);
         const unsigned char* base = nullptr;
         std::size_t stride = 0;
         locate(a, index, what, base, stride);
-        if (!base) return out;
+        std::vector<std::uint32_t> out(a.count, 0);
         for (std::size_t i = 0; i < a.count; ++i) {
             const unsigned char* p = base + i * stride;
             if (a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE) out[i] = p[0];
@@ -100,11 +98,16 @@ private:
         return static_cast<std::size_t>(size);
     }
 
-    // Start and stride of the accessor's data, after checking it lies inside its view and buffer.
+    // Start and stride of the accessor's data, after checking it lies inside its view and buffer, so
+    // its count is bounded by real bytes. An accessor without a bufferView would be all zeros (sparse
+    // data is not supported): meaningless for a mesh, and its count alone once asked for 10 GB.
     void locate(const tinygltf::Accessor& a, int index, const std::string& what, const unsigned char*& base,
                 std::size_t& stride) const {
         base = nullptr;
-        if (a.bufferView < 0) return;
+        if (a.bufferView < 0)
+            fail(path_, fmt::format("{} (accessor {}) has no bufferView; expected its {} values in a buffer (all-zero "
+                                    "accessors are not supported)",
+                                    what, index, a.count));
         if (static_cast<std::size_t>(a.bufferView) >= model_.bufferViews.size())
             fail(path_, fmt::format("{} (accessor {}) refers to bufferView {}, but there are {}", what, index,
                                     a.bufferView, model_.bufferViews.size()));

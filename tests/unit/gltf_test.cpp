@@ -256,6 +256,23 @@ TEST(Gltf, BadFilesNameTheFileAndTheProblem) {
               std::string::npos)
         << message;
 
+    // fuzz_gltf: an index count of 2.7 billion in a 6-byte view was allocated (10 GB) before the view
+    // was checked; and an accessor without a bufferView (all zeros by the spec) is refused.
+    model = triangleModel(TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT);
+    model.accessors[model.meshes[0].primitives[0].indices].count = 2666666666u;
+    message = errorOf(saveRaw(model, "huge.gltf"));
+    EXPECT_NE(message.find("huge.gltf: mesh 0 primitive 0 indices (accessor 4) needs 10666666664 bytes of bufferView 4"),
+              std::string::npos)
+        << message;
+    std::ofstream(dir / "zeros.gltf")
+        << R"({"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],)"
+           R"("accessors":[{"componentType":5126,"count":2666666666,"type":"VEC3"}]})";
+    message = errorOf(dir / "zeros.gltf");
+    EXPECT_NE(message.find("zeros.gltf: mesh 0 primitive 0 POSITION (accessor 0) has no bufferView; expected its "
+                           "2666666666 values in a buffer"),
+              std::string::npos)
+        << message;
+
     model = triangleModel(TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT);
     reinterpret_cast<std::uint32_t*>(model.buffers[0].data.data() +
                                      model.bufferViews[4].byteOffset)[2] = 7;
