@@ -1,5 +1,5 @@
-// libFuzzer target: nm::readImage. The first byte picks the file extension (OpenImageIO tries the
-// format the extension names first, then the others), the rest is the file.
+// libFuzzer target: nm::readImage. The first byte picks the file extension (and so the reader, but
+// for PNGs, which libpng reads whatever their name), the rest is the file.
 #include <cmath>
 #include <exception>
 #include <typeinfo>
@@ -10,16 +10,13 @@
 #include "io/image.h"
 #include "support.h"
 
-// OpenImageIO's PNG reader leaks its error string when libpng longjmps out of its read callback
-// (PNGInput::PngReadCallback, OIIO 2.4). Suppressing it needs full stacks (OIIO has no frame pointers).
-// Only that third-party frame is suppressed; every leak in nmkit's own code is still reported.
-extern "C" const char* __asan_default_options() { return "fast_unwind_on_malloc=0"; }
-extern "C" const char* __lsan_default_suppressions() { return "leak:OpenImageIO_v2_4::PNGInput::PngReadCallback\n"; }
-
 namespace {
-// The formats nmkit documents first; the others are what OpenImageIO falls back to.
+// The formats nmkit documents first; the others are what OpenImageIO also reads.
 constexpr const char* kExtensions[] = {".png", ".tga", ".exr", ".tif", ".jpg", ".hdr", ".bmp", ".ppm"};
 constexpr std::size_t kExtensionCount = sizeof kExtensions / sizeof kExtensions[0];
+// Smaller than readImage's defaults (2^28 values, 65,536 a side), which run the same code: a few
+// bytes claiming a 1 GiB image made every such input allocate and clear it (~7 ms an input).
+constexpr nm::ImageLimits kLimits{std::uint64_t(1) << 18, 4096};
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -27,7 +24,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto path = nm::fuzz::inputFile(data + 1, size - 1, kExtensions[data[0] % kExtensionCount]);
     nm::Image image;
     try {
-        image = nm::readImage(path);
+        image = nm::readImage(path, kLimits);
     } catch (const nm::Error&) {
         return 0;
     } catch (const std::exception& e) {

@@ -1,9 +1,9 @@
 // The image layer's entry points. Files go through OpenImageIO, loaded on first use from the module
-// built from io/image_oiio.cpp (io/image_backend.h says why), except plain 8- and 16-bit PNGs
-// (grey, grey+alpha, RGB, RGBA without palette or tRNS), which libpng decodes here to exactly the
-// values OpenImageIO gives and encodes here as OpenImageIO wrote them (tests/unit/image_test.cpp
-// compares both), so the viewer, its screenshots, `nmkit render` and PNG bakes never load
-// OpenImageIO at all. Anything else, and any PNG libpng rejects on reading, goes to OpenImageIO.
+// built from io/image_oiio.cpp (io/image_backend.h says why), except PNGs: libpng decodes every
+// PNG here (whatever its extension) to exactly the values OpenImageIO gives, and encodes 8- and
+// 16-bit PNGs here as OpenImageIO wrote them (tests/unit/image_test.cpp compares both), so the
+// viewer, its screenshots, `nmkit render` and PNG bakes never load OpenImageIO at all. A PNG libpng
+// rejects is reported with libpng's reason: OpenImageIO would only run libpng on it again.
 #include "io/image.h"
 
 #include <dlfcn.h>
@@ -90,8 +90,7 @@ struct FileCloser {
 };
 
 // libpng reports errors through one handler shared by reading and writing: it keeps the message
-// (the writer reports it; the reader lets OpenImageIO report) and longjmps back to the caller's
-// setjmp. Warnings (e.g. about an sRGB profile) are dropped.
+// for the caller to report and longjmps back to the caller's setjmp. Warnings (e.g. about an sRGB profile) are dropped.
 struct PngError {
     char message[256] = "unknown libpng error";
 };
@@ -135,72 +134,64 @@ private:
     png_infop info_ = nullptr;
 };
 
-struct PngHeader {
-    png_uint_32 width = 0, height = 0;
-    int bitDepth = 0, colorType = 0, channels = 0;
-};
-
-// Decodes a plain PNG (see the top) into `image`; false for anything else or on any libpng error,
-// which OpenImageIO then reads or reports. Every object with a destructor is declared before
+// Decodes any PNG as OpenImageIO does: palette -> RGB, 1/2/4-bit grey -> 8 bits, a tRNS chunk ->
+// an alpha channel, 16 bits kept. Throws nm::Error naming `path` on a libpng error or a size over
+// `limits` (checked before anything is allocated). Every object with a destructor is declared before
 // setjmp, so libpng's longjmp skips no destructor.
-bool readPlainPng(std::FILE* file, Image& image) {
+Image readPng(std::FILE* file, const std::filesystem::path& path, const ImageLimits& limits) {
     PngError error;
     PngStructs structs(PngStructs::Direction::Read, &error);
     std::vector<png_bytep> rows;
-    if (!structs.valid()) return false;
+    std::string refusal;
+    Image image;
+    if (!structs.valid()) fail(path, "cannot set up libpng to read the image");
     png_structp png = structs.png();
     png_infop info = structs.info();
-    volatile bool ok = false;
+    volatile bool pixelsRead = false;
     if (setjmp(png_jmpbuf(png)) == 0) {
         png_init_io(png, file);
         png_read_info(png, info);
-        PngHeader h;
-        h.width = png_get_image_width(png, info);
-        h.height = png_get_image_height(png, info);
-        h.bitDepth = png_get_bit_depth(png, info);
-        h.colorType = png_get_color_type(png, info);
-        h.channels = png_get_channels(png, info);
-        const bool plainType = h.colorType == PNG_COLOR_TYPE_GRAY || h.colorType == PNG_COLOR_TYPE_GRAY_ALPHA ||
-                               h.colorType == PNG_COLOR_TYPE_RGB || h.colorType == PNG_COLOR_TYPE_RGB_ALPHA;
-        const std::uint64_t values = std::uint64_t(h.width) * h.height * static_cast<std::uint64_t>(h.channels);
-        if (plainType && (h.bitDepth == 8 || h.bitDepth == 16) && !png_get_valid(png, info, PNG_INFO_tRNS) &&
-            h.width > 0 && h.height > 0 && values <= kMaxImageValues && h.width <= kMaxImageSide &&
-            h.height <= kMaxImageSide) {
-            const int w = static_cast<int>(h.width), ht = static_cast<int>(h.height);
-            image = Image(w, ht, h.channels);
-            if (h.bitDepth == 16 && std::endian::native == std::endian::little) png_set_swap(png);  // big-endian in the file
-            png_set_interlace_handling(png);
-            png_read_update_info(png, info);
-            const std::size_t rowValues = static_cast<std::size_t>(w) * h.channels;
+        png_set_expand(png);
+        if (png_get_bit_depth(png, info) == 16 && std::endian::native == std::endian::little)
+            png_set_swap(png);  // big-endian in the file
+        png_set_interlace_handling(png);
+        png_read_update_info(png, info);
+        const png_uint_32 width = png_get_image_width(png, info), height = png_get_image_height(png, info);
+        const int channels = png_get_channels(png, info), bitDepth = png_get_bit_depth(png, info);
+        refusal = image_backend::oversizeReason("the image", width, height, static_cast<std::uint64_t>(channels), limits);
+        if (refusal.empty()) {
+            image = Image(static_cast<int>(width), static_cast<int>(height), channels);
             // Decoded into the float buffer's storage (as many bytes or fewer), then widened in
             // place from the end, so no second full-size buffer is needed.
             auto* bytes = reinterpret_cast<png_bytep>(image.pixels.data());
-            rows.resize(h.height);
-            const std::size_t rowBytes = rowValues * (h.bitDepth == 16 ? 2 : 1);
+            const std::size_t rowBytes = static_cast<std::size_t>(width) * channels * (bitDepth == 16 ? 2 : 1);
             // The rows are decoded into this buffer: libpng must agree on their size.
-            if (png_get_rowbytes(png, info) != rowBytes) png_longjmp(png, 1);
-            for (int y = 0; y < ht; ++y) rows[y] = bytes + y * rowBytes;
+            if (bitDepth < 8 || png_get_rowbytes(png, info) != rowBytes) png_error(png, "unexpected row size");
+            rows.resize(height);
+            for (png_uint_32 y = 0; y < height; ++y) rows[y] = bytes + y * rowBytes;
             png_read_image(png, rows.data());
+            pixelsRead = true;
+            // What follows the pixels (text, time) is not needed: an error there keeps the image.
             png_read_end(png, nullptr);
-            const std::size_t n = rowValues * ht;
-            // As OpenImageIO converts: value times (1 / max), in float.
-            if (h.bitDepth == 8) {
-                const float scale = 1.0f / 255.0f;
-                for (std::size_t i = n; i-- > 0;) image.pixels[i] = static_cast<float>(bytes[i]) * scale;
-            } else {
-                const float scale = 1.0f / 65535.0f;
-                const auto* shorts = reinterpret_cast<const std::uint16_t*>(bytes);
-                for (std::size_t i = n; i-- > 0;) {
-                    std::uint16_t v;
-                    std::memcpy(&v, shorts + i, sizeof v);
-                    image.pixels[i] = static_cast<float>(v) * scale;
-                }
-            }
-            ok = true;
         }
     }
-    if (!ok) image = Image();
-    return ok;
+    if (!refusal.empty()) fail(path, refusal);
+    if (!pixelsRead) fail(path, fmt::format("cannot decode the PNG: {}", error.message));
+    // As OpenImageIO converts: value times (1 / max), in float.
+    const auto* bytes = reinterpret_cast<const png_byte*>(image.pixels.data());
+    const std::size_t n = image.pixels.size();
+    if (png_get_bit_depth(png, info) == 8) {
+        const float scale = 1.0f / 255.0f;
+        for (std::size_t i = n; i-- > 0;) image.pixels[i] = static_cast<float>(bytes[i]) * scale;
+    } else {
+        const float scale = 1.0f / 65535.0f;
+        for (std::size_t i = n; i-- > 0;) {
+            std::uint16_t v;
+            std::memcpy(&v, bytes + 2 * i, sizeof v);
+            image.pixels[i] = static_cast<float>(v) * scale;
+        }
+    }
+    return image;
 }
 
 // Encodes quantised samples (uint8, or uint16 in host order) as a plain PNG: grey, grey+alpha, RGB
@@ -255,7 +246,7 @@ bool hasPngSignature(std::FILE* file) {
 
 // OpenEXR trusts its header's sizes (see exr_header_check.h): check them first, whatever the extension,
 // since OpenImageIO tries every reader on a file its extension's reader rejects.
-void checkHeaderBeforeDecoding(const std::filesystem::path& path) {
+void checkHeaderBeforeDecoding(const std::filesystem::path& path, const ImageLimits& limits) {
     constexpr std::uint64_t kHeaderBytesChecked = std::uint64_t(4) << 20;
     std::error_code error;
     const std::uint64_t fileSize = std::filesystem::file_size(path, error);
@@ -268,7 +259,7 @@ void checkHeaderBeforeDecoding(const std::filesystem::path& path) {
     prefix.resize(std::min(fileSize, kHeaderBytesChecked));
     if (!file.read(reinterpret_cast<char*>(prefix.data()) + 4, static_cast<std::streamsize>(prefix.size() - 4)))
         fail(path, "cannot read the image's header");
-    checkExrHeader(prefix, fileSize, path, kMaxImageValues, kMaxImageSide);
+    checkExrHeader(prefix, fileSize, path, limits.maxValues, limits.maxSide);
 }
 
 }  // namespace
@@ -284,18 +275,17 @@ unsigned quantize(float v, PixelFormat format) {
     return static_cast<unsigned>(std::lround(v * scale));
 }
 
-Image readImage(const std::filesystem::path& path) {
-    Image image;
+Image readImage(const std::filesystem::path& path, const ImageLimits& limits) {
     if (std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "rb")); file && hasPngSignature(file.get()))
-        if (readPlainPng(file.get(), image)) return image;
-    return readImageWithOpenImageIO(path);
+        return readPng(file.get(), path, limits);
+    return readImageWithOpenImageIO(path, limits);
 }
 
-Image readImageWithOpenImageIO(const std::filesystem::path& path) {
-    checkHeaderBeforeDecoding(path);
+Image readImageWithOpenImageIO(const std::filesystem::path& path, const ImageLimits& limits) {
+    checkHeaderBeforeDecoding(path, limits);
     Image image;
     std::string error;
-    if (!backend(path).read(path.c_str(), &image, &error)) fail(path, error);
+    if (!backend(path).read(path.c_str(), limits.maxValues, limits.maxSide, &image, &error)) fail(path, error);
     for (float v : image.pixels)
         if (!std::isfinite(v)) fail(path, "the image holds a NaN or infinite value");
     return image;

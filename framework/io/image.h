@@ -1,6 +1,6 @@
 #pragma once
-// The one image I/O layer: OpenImageIO underneath, loaded on first use, and libpng for plain PNGs
-// and for 8- and 16-bit PNG writes (io/image.cpp). Pixels are float, row 0 is the top row,
+// The one image I/O layer: OpenImageIO underneath, loaded on first use, and libpng for every PNG
+// read and for 8- and 16-bit PNG writes (io/image.cpp). Pixels are float, row 0 is the top row,
 // channels interleaved. 8- and 16-bit files map to [0,1].
 #include <cstdint>
 #include <filesystem>
@@ -33,13 +33,21 @@ PixelFormat defaultFormatFor(const std::filesystem::path& path);
 // The most values (width x height x channels) readImage accepts: 2^28, 1 GiB as float (8192x8192 RGBA).
 // Larger images, volumes and deep images are refused with nm::Error before anything is allocated.
 inline constexpr std::uint64_t kMaxImageValues = std::uint64_t(1) << 28;
-// And at most 65,536 pixels a side: OpenImageIO decodes up to 256 rows at a time, so a 2-row EXR
-// header 7.5 million pixels wide made it allocate 7.6 GB.
+// And at most 65,536 pixels a side (a 2-row EXR header 7.5 million pixels wide made OpenImageIO's
+// read_image allocate 7.6 GB). Tiles are held to both limits too.
 inline constexpr int kMaxImageSide = 1 << 16;
 
-Image readImage(const std::filesystem::path& path);
+// What readImage accepts before it allocates; a caller that reads untrusted files in bulk (the fuzz
+// target) may lower it. A PNG is read as a PNG whatever its name; any other file by the reader its
+// extension names (a TGA called .bmp is an error from the BMP reader).
+struct ImageLimits {
+    std::uint64_t maxValues = kMaxImageValues;
+    int maxSide = kMaxImageSide;
+};
+
+Image readImage(const std::filesystem::path& path, const ImageLimits& limits = {});
 // readImage through OpenImageIO even for the PNGs libpng decodes (tests compare both).
-Image readImageWithOpenImageIO(const std::filesystem::path& path);
+Image readImageWithOpenImageIO(const std::filesystem::path& path, const ImageLimits& limits = {});
 
 // Quantises to `format` by rounding to nearest (values clamped to [0,1] for integer formats) and
 // writes atomically. The file format follows the extension (.png, .tga, .exr, ...). Alpha is written

@@ -14,7 +14,12 @@
 
 namespace {
 
-bool readWithOiio(const char* path, nm::Image& image, std::string& error) {
+// The file's extension picks its reader (PNGs never come here, see io/image.cpp). OpenImageIO would
+// otherwise offer a file its reader rejects to every other reader (RAW, WebP, ...), which buries the
+// reader's own reason under the last one's and cost ~1 ms a file in allocations.
+const bool kExtensionPicksReader = [] { return OIIO::attribute("try_all_readers", 0); }();
+
+bool readWithOiio(const char* path, const nm::ImageLimits& limits, nm::Image& image, std::string& error) {
     OIIO::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);  // STACK.md pitfall 2
     auto in = OIIO::ImageInput::open(path, &config);
@@ -23,10 +28,9 @@ bool readWithOiio(const char* path, nm::Image& image, std::string& error) {
         return false;
     }
     const OIIO::ImageSpec& spec = in->spec();
-    const std::string size = std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" +
-                             std::to_string(spec.nchannels);
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
-        error = "the image has an invalid size " + size;
+        error = "the image has an invalid size " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                "x" + std::to_string(spec.nchannels);
         return false;
     }
     if (spec.depth != 1 || spec.deep) {
@@ -34,37 +38,48 @@ bool readWithOiio(const char* path, nm::Image& image, std::string& error) {
         return false;
     }
     // A header is checked before anything is allocated for it: a few bytes must not claim gigabytes.
-    const std::uint64_t values = std::uint64_t(spec.width) * std::uint64_t(spec.height) * std::uint64_t(spec.nchannels);
-    if (spec.width > nm::kMaxImageSide || spec.height > nm::kMaxImageSide) {
-        error = "the image claims " + size + "; at most " + std::to_string(nm::kMaxImageSide) +
-                " pixels a side were expected";
-        return false;
-    }
-    if (values > nm::kMaxImageValues) {
-        error = "the image claims " + size + " values, more than the " + std::to_string(nm::kMaxImageValues) +
-                " (e.g. 8192x8192x4) nmkit reads";
-        return false;
+    error = nm::image_backend::oversizeReason("the image", spec.width, spec.height, spec.nchannels, limits);
+    if (!error.empty()) return false;
+    // A tile is decoded into a buffer of its own size, whatever the image's.
+    if (spec.tile_width > 0) {
+        if (spec.tile_height <= 0 || spec.tile_depth > 1) {
+            error = "the image claims tiles of " + std::to_string(spec.tile_width) + "x" +
+                    std::to_string(spec.tile_height) + "x" + std::to_string(spec.tile_depth) +
+                    " pixels; 2D tiles were expected";
+            return false;
+        }
+        error = nm::image_backend::oversizeReason("each tile", spec.tile_width, spec.tile_height, spec.nchannels, limits);
+        if (!error.empty()) return false;
     }
     image = nm::Image(spec.width, spec.height, spec.nchannels);
-    // Read in the file's own type and convert here: asking OIIO to convert makes it allocate a
-    // scanline buffer of up to 16 MB per call (and more for a lying header).
-    const OIIO::TypeDesc native = spec.channelformats.empty() ? spec.format : OIIO::TypeDesc::FLOAT;
-    if (native == OIIO::TypeDesc::FLOAT) {
-        if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data())) {
-            error = "cannot decode the image: " + in->geterror();
-            return false;
-        }
-    } else {
-        std::vector<unsigned char> raw(values * native.size());
-        if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UNKNOWN, raw.data())) {
-            error = "cannot decode the image: " + in->geterror();
-            return false;
-        }
-        if (!OIIO::convert_pixel_values(native, raw.data(), OIIO::TypeDesc::FLOAT, image.pixels.data(),
-                                        static_cast<int>(values))) {
+    // The file's own pixels, read straight into one buffer and converted here: read_image keeps a
+    // buffer of 256 rows per call, whatever the image's height (a 1-row image 65,536 RGBA floats wide
+    // costs 256 MB), and converts through another.
+    const bool allFloat = spec.channelformats.empty() && spec.format == OIIO::TypeDesc::FLOAT;
+    std::vector<unsigned char> raw(allFloat ? 0 : spec.image_bytes(true));
+    void* native = allFloat ? static_cast<void*>(image.pixels.data()) : raw.data();
+    const bool read = spec.tile_width > 0
+                          ? in->read_native_tiles(0, 0, spec.x, spec.x + spec.width, spec.y, spec.y + spec.height,
+                                                  spec.z, spec.z + 1, 0, spec.nchannels, native)
+                          : in->read_native_scanlines(0, 0, spec.y, spec.y + spec.height, spec.z, 0, spec.nchannels,
+                                                      native);
+    if (!read) {
+        error = "cannot decode the image: " + in->geterror();
+        return false;
+    }
+    // Channel by channel: a file may store each in its own type (an EXR with half and float).
+    const OIIO::stride_t pixelBytes = static_cast<OIIO::stride_t>(spec.pixel_bytes(true));
+    const OIIO::stride_t floatPixel = static_cast<OIIO::stride_t>(sizeof(float)) * spec.nchannels;
+    std::size_t offset = 0;
+    for (int c = 0; c < spec.nchannels && !allFloat; ++c) {
+        const OIIO::TypeDesc type = spec.channelformat(c);
+        if (!OIIO::convert_image(1, spec.width, spec.height, 1, raw.data() + offset, type, pixelBytes,
+                                 pixelBytes * spec.width, OIIO::AutoStride, image.pixels.data() + c,
+                                 OIIO::TypeDesc::FLOAT, floatPixel, floatPixel * spec.width, OIIO::AutoStride)) {
             error = "cannot convert the image's pixel type to float";
             return false;
         }
+        offset += type.size();
     }
     in->close();
     return true;
@@ -103,9 +118,10 @@ bool writeWithOiio(const char* path, int width, int height, int channels, nm::Pi
 
 extern "C" {
 
-__attribute__((visibility("default"))) bool nmkit_image_read(const char* path, nm::Image* image, std::string* error) {
+__attribute__((visibility("default"))) bool nmkit_image_read(const char* path, std::uint64_t maxValues, int maxSide,
+                                                             nm::Image* image, std::string* error) {
     try {
-        return readWithOiio(path, *image, *error);
+        return readWithOiio(path, nm::ImageLimits{maxValues, maxSide}, *image, *error);
     } catch (const std::exception& e) {
         *error = std::string("cannot read the image: ") + e.what();
         return false;

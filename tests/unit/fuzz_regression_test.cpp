@@ -196,3 +196,37 @@ TEST(FuzzRegression, ExrRepeatedDataWindowMustAllBeWithinTheSideLimit) {
     EXPECT_NE(error.find("twice.exr: byte offset 25: the OpenEXR data window is 7496961x2"), std::string::npos) << error;
     EXPECT_NE(error.find("at most 65536 a side"), std::string::npos) << error;
 }
+
+// fuzz_image: a 1x1 tiled TIFF whose tiles claim 32768x32768 pixels. The image is within every
+// limit, but OpenImageIO decodes a tile into a buffer of the tile's size (the fuzzer's input asked
+// for 103 GB): tiles are held to the image limits too, before any pixel is read.
+TEST(FuzzRegression, TiffTilesLargerThanTheLimitAreRefused) {
+    struct Entry {
+        std::uint16_t tag, type;
+        std::uint32_t value;
+    };
+    constexpr std::uint16_t kShort = 3, kLong = 4;
+    const Entry entries[] = {{256, kShort, 1},     {257, kShort, 1},     {258, kShort, 8},  {259, kShort, 1},
+                             {262, kShort, 1},     {277, kShort, 1},     {284, kShort, 1},  {322, kLong, 32768},
+                             {323, kLong, 32768},  {324, kLong, 0},      {325, kLong, 1}};
+    const std::size_t count = std::size(entries), ifd = 8, data = ifd + 2 + 12 * count + 4;
+    std::vector<unsigned char> bytes(data + 1, 0);
+    bytes[0] = bytes[1] = 'I';
+    bytes[2] = 42;
+    put32(bytes, 4, static_cast<std::uint32_t>(ifd));
+    bytes[ifd] = static_cast<unsigned char>(count);
+    for (std::size_t i = 0; i < count; ++i) {
+        const std::size_t at = ifd + 2 + 12 * i;
+        bytes[at] = entries[i].tag & 0xFF;
+        bytes[at + 1] = entries[i].tag >> 8;
+        bytes[at + 2] = static_cast<unsigned char>(entries[i].type);
+        put32(bytes, at + 4, 1);
+        put32(bytes, at + 8, entries[i].tag == 324 ? static_cast<std::uint32_t>(data) : entries[i].value);
+    }
+    const auto path = nm::test::scratchDir() / "big-tiles.tif";
+    writeBytes(path, bytes);
+    const std::string error = readImageError(path);
+    EXPECT_NE(error.find("big-tiles.tif: each tile claims 32768x32768x1 values, more than the 268435456 nmkit reads"),
+              std::string::npos)
+        << error;
+}

@@ -1,7 +1,7 @@
-// The image layer decodes plain PNGs and encodes 8/16-bit PNGs with libpng itself (so the viewer,
+// The image layer decodes every PNG and encodes 8/16-bit PNGs with libpng itself (so the viewer,
 // renders and bakes never load OpenImageIO for them): every PNG kind must read to exactly the values
-// OpenImageIO gives, whichever path takes it, PNGs libpng rejects must fail as OpenImageIO reports
-// them, and libpng's PNGs must decode as those OpenImageIO's writer wrote.
+// OpenImageIO gives, PNGs libpng rejects must fail naming the file, and libpng's PNGs must decode as
+// those OpenImageIO's writer wrote.
 #include <png.h>
 
 #include <cmath>
@@ -116,7 +116,6 @@ void expectIdentical(const nm::Image& a, const nm::Image& b, const std::string& 
 TEST(Image, EveryPngKindReadsExactlyAsOpenImageIOReadsIt) {
     const auto dir = nm::test::scratchDir();
     const PngKind kinds[] = {
-        // libpng's own path
         {"grey8", PNG_COLOR_TYPE_GRAY, 8},
         {"grey16", PNG_COLOR_TYPE_GRAY, 16},
         {"greyalpha8", PNG_COLOR_TYPE_GRAY_ALPHA, 8},
@@ -127,7 +126,6 @@ TEST(Image, EveryPngKindReadsExactlyAsOpenImageIOReadsIt) {
         {"rgba16", PNG_COLOR_TYPE_RGB_ALPHA, 16},
         {"rgb8-interlaced", PNG_COLOR_TYPE_RGB, 8, true},
         {"rgba16-interlaced", PNG_COLOR_TYPE_RGB_ALPHA, 16, true},
-        // OpenImageIO's
         {"palette", PNG_COLOR_TYPE_PALETTE, 8},
         {"palette-alpha", PNG_COLOR_TYPE_PALETTE, 8, false, true},
         {"palette4", PNG_COLOR_TYPE_PALETTE, 4},
@@ -288,7 +286,7 @@ TEST(Image, RenderingToPngLoadsNoOpenImageIO) {
     expectIdentical(nm::readImage(dir / "shot.png"), nm::readImage(dir / "shot.tga"), "png and tga renders");
 }
 
-TEST(Image, TruncatedAndMisnamedPngsFailOrReadAsOpenImageIOSays) {
+TEST(Image, TruncatedAndMisnamedFilesFailByNameOrReadAsTheirContent) {
     const auto dir = nm::test::scratchDir();
     const auto whole = dir / "whole.png";
     writePng(whole, {"rgb8", PNG_COLOR_TYPE_RGB, 8});
@@ -298,19 +296,68 @@ TEST(Image, TruncatedAndMisnamedPngsFailOrReadAsOpenImageIOSays) {
         ASSERT_EQ(std::fread(bytes.data(), 1, bytes.size(), f), bytes.size());
         std::fclose(f);
     }
-    // Cut inside the pixel data: libpng stops, OpenImageIO's error is the one reported.
+    // Cut inside the pixel data: libpng's reason, naming the file, and OpenImageIO fails too.
     const auto cut = dir / "cut.png";
     {
         std::FILE* f = std::fopen(cut.c_str(), "wb");
         std::fwrite(bytes.data(), 1, bytes.size() - 20, f);
         std::fclose(f);
     }
-    EXPECT_THROW(nm::readImage(cut), nm::Error);
+    try {
+        nm::readImage(cut);
+        ADD_FAILURE() << "a truncated PNG was read";
+    } catch (const nm::Error& e) {
+        EXPECT_NE(std::string(e.what()).find(cut.string() + ": cannot decode the PNG: "), std::string::npos) << e.what();
+    }
     EXPECT_THROW(nm::readImageWithOpenImageIO(cut), nm::Error);
-    // A PNG under another extension is still a PNG, read the same both ways.
+    // Cut after the pixels (no IEND): the pixels are whole, so the image is kept, as OpenImageIO does.
+    const auto noEnd = dir / "no-iend.png";
+    {
+        std::FILE* f = std::fopen(noEnd.c_str(), "wb");
+        std::fwrite(bytes.data(), 1, bytes.size() - 12, f);
+        std::fclose(f);
+    }
+    expectIdentical(nm::readImage(noEnd), nm::readImage(whole), "without IEND");
+    // A PNG under another extension is still a PNG (its signature decides) ...
     const auto misnamed = dir / "png-inside.tga";
     std::filesystem::copy_file(whole, misnamed);
-    expectIdentical(nm::readImage(misnamed), nm::readImageWithOpenImageIO(misnamed), "misnamed");
+    expectIdentical(nm::readImage(misnamed), nm::readImage(whole), "misnamed");
+    // ... but any other file is read by the reader its extension names, which gives its own reason.
+    const auto tga = dir / "tga-inside.bmp";
+    nm::writeImage(dir / "real.tga", nm::Image(4, 4, 3, 0.5f));
+    std::filesystem::copy_file(dir / "real.tga", tga);
+    try {
+        nm::readImage(tga);
+        ADD_FAILURE() << "a TGA named .bmp was read";
+    } catch (const nm::Error& e) {
+        EXPECT_NE(std::string(e.what()).find(tga.string() + ": cannot read the image: "), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("BMP"), std::string::npos) << e.what();
+    }
+}
+
+// A header over the caller's limits is refused before decoding, in the same words for PNG (libpng)
+// and TGA (OpenImageIO); the default limits read both.
+TEST(Image, ImagesOverTheCallersLimitsAreRefusedByNameAndSize) {
+    const auto dir = nm::test::scratchDir();
+    const nm::Image image(64, 32, 3, 0.25f);
+    for (const char* name : {"limits.png", "limits.tga"}) {
+        const auto path = dir / name;
+        nm::writeImage(path, image);
+        const nm::Image back = nm::readImage(path);
+        EXPECT_EQ(back.width * back.height * back.channels, 6144) << name;
+        const auto refusal = [&](const nm::ImageLimits& limits) {
+            try {
+                nm::readImage(path, limits);
+            } catch (const nm::Error& e) {
+                return std::string(e.what());
+            }
+            return std::string("read");
+        };
+        EXPECT_EQ(refusal({6143, 64}), path.string() + ": the image claims 64x32x3 values, more than the 6143 nmkit reads");
+        EXPECT_EQ(refusal({6144, 63}),
+                  path.string() + ": the image claims 64x32x3; at most 63 pixels a side were expected");
+        EXPECT_EQ(refusal({6144, 64}), "read");
+    }
 }
 
 }  // namespace
