@@ -11,9 +11,6 @@
 #include "support.h"
 
 namespace {
-// The formats nmkit documents first; the others are what OpenImageIO also reads.
-constexpr const char* kExtensions[] = {".png", ".tga", ".exr", ".tif", ".jpg", ".hdr", ".bmp", ".ppm"};
-constexpr std::size_t kExtensionCount = sizeof kExtensions / sizeof kExtensions[0];
 // Smaller than readImage's defaults (2^28 values, 65,536 a side), which run the same code: a few
 // bytes claiming a 1 GiB image made every such input allocate and clear it (~7 ms an input).
 constexpr nm::ImageLimits kLimits{std::uint64_t(1) << 18, 4096};
@@ -21,7 +18,7 @@ constexpr nm::ImageLimits kLimits{std::uint64_t(1) << 18, 4096};
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     if (size < 1) return 0;
-    const auto path = nm::fuzz::inputFile(data + 1, size - 1, kExtensions[data[0] % kExtensionCount]);
+    const auto path = nm::fuzz::inputFile(data + 1, size - 1, nm::fuzz::kImageExtensions[data[0] % nm::fuzz::kImageExtensionCount]);
     nm::Image image;
     try {
         image = nm::readImage(path, kLimits);

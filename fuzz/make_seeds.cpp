@@ -16,6 +16,7 @@
 #include "io/mesh_io.h"
 #include "io/nmf.h"
 #include "io/obj.h"
+#include "support.h"
 
 namespace fs = std::filesystem;
 
@@ -122,8 +123,7 @@ void objSlice(const fs::path& source, int faces, const fs::path& out) {
 
 void imageSeed(const fs::path& dir, int extensionIndex, const std::string& name, const nm::Image& image,
                nm::PixelFormat format) {
-    static const char* extensions[] = {".png", ".tga", ".exr", ".tif", ".jpg", ".hdr", ".bmp", ".ppm"};
-    const fs::path tmp = dir / ("tmp" + std::string(extensions[extensionIndex]));
+    const fs::path tmp = dir / ("tmp" + std::string(nm::fuzz::kImageExtensions[extensionIndex]));
     nm::writeImage(tmp, image, format);
     std::vector<char> bytes = readBytes(tmp);
     fs::remove(tmp);
@@ -278,8 +278,6 @@ int main(int argc, char** argv) {
         imageSeed(img, 3, "tif-rgb16", gradient(3, 3, 3), nm::PixelFormat::UInt16);
         imageSeed(img, 4, "jpg-rgb8", gradient(8, 8, 3), nm::PixelFormat::UInt8);
         imageSeed(img, 5, "hdr-rgb32", gradient(3, 2, 3), nm::PixelFormat::Float32);
-        imageSeed(img, 6, "bmp-rgb8", gradient(3, 2, 3), nm::PixelFormat::UInt8);
-        imageSeed(img, 7, "ppm-rgb8", gradient(3, 2, 3), nm::PixelFormat::UInt8);
         if (!shared.empty() && fs::exists(shared / "ati/CarNormalsWS.tga")) {
             // An 8x8 corner of ATI's map, so real normal-map bytes are in the corpus.
             const nm::Image car = nm::readImage(shared / "ati/CarNormalsWS.tga");

@@ -15,6 +15,11 @@ namespace nm::fuzz {
 // Writes the input to this process's scratch file with `extension` (in /dev/shm when it exists).
 std::filesystem::path inputFile(const std::uint8_t* data, std::size_t size, const std::string& extension);
 
+// fuzz_image's first input byte picks one of these (make_seeds writes its seeds the same way): the
+// formats readImage reads, each once.
+inline constexpr const char* kImageExtensions[] = {".png", ".tga", ".exr", ".tif", ".jpg", ".hdr"};
+inline constexpr std::size_t kImageExtensionCount = sizeof kImageExtensions / sizeof kImageExtensions[0];
+
 // Prints `what` and aborts.
 [[noreturn]] void bug(const std::string& what);
 

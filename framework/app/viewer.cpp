@@ -79,12 +79,6 @@ constexpr const char* kHelp =
     "left drag: orbit   middle drag: pan\n"
     "right drag or wheel: zoom";
 
-bool isImagePath(const std::filesystem::path& p) {
-    const std::string e = lowerExtension(p);
-    return e == ".png" || e == ".tga" || e == ".exr" || e == ".jpg" || e == ".jpeg" || e == ".tif" || e == ".tiff" ||
-           e == ".hdr";
-}
-
 std::string mapSummary(const std::map<std::string, Image>& maps) {
     if (maps.empty()) return "none";
     std::string s;
@@ -652,7 +646,7 @@ struct Viewer::Impl {
     bool loadPath(const std::string& text, const std::string& prefix, std::string& message) {
         try {
             auto [role, path] = parseMapArgument(text);
-            if (isImagePath(path)) {
+            if (isReadableImage(path)) {
                 Image map = readImage(path);
                 renderer->setTexture(role, map);
                 scene.maps[role] = std::move(map);

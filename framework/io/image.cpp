@@ -275,9 +275,17 @@ unsigned quantize(float v, PixelFormat format) {
     return static_cast<unsigned>(std::lround(v * scale));
 }
 
+bool isReadableImage(const std::filesystem::path& path) {
+    static constexpr const char* kExtensions[] = {".png", ".tga", ".exr", ".tif", ".tiff", ".jpg", ".jpeg", ".hdr"};
+    const std::string ext = lowerExtension(path);
+    return std::any_of(std::begin(kExtensions), std::end(kExtensions), [&](const char* e) { return ext == e; });
+}
+
 Image readImage(const std::filesystem::path& path, const ImageLimits& limits) {
     if (std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "rb")); file && hasPngSignature(file.get()))
         return readPng(file.get(), path, limits);
+    if (!isReadableImage(path))
+        fail(path, "not an image nmkit reads: .png, .tga, .exr, .tif, .tiff, .jpg, .jpeg or .hdr was expected");
     return readImageWithOpenImageIO(path, limits);
 }
 

@@ -37,9 +37,15 @@ inline constexpr std::uint64_t kMaxImageValues = std::uint64_t(1) << 28;
 // read_image allocate 7.6 GB). Tiles are held to both limits too.
 inline constexpr int kMaxImageSide = 1 << 16;
 
+// The extensions readImage reads, the formats maps come in: .png, .tga, .exr, .tif, .tiff, .jpg,
+// .jpeg, .hdr. A PNG is read as a PNG whatever its name; any other file by the reader its extension
+// names (a TGA called .jpg is an error from the JPEG reader). OpenImageIO 2.4's other readers are
+// not offered untrusted bytes: its BMP reader overflows the heap on RLE files (found by fuzz_image;
+// OpenImageIO issue #5158, fixed in 3.x). writeImage writes any format OpenImageIO writes.
+bool isReadableImage(const std::filesystem::path& path);
+
 // What readImage accepts before it allocates; a caller that reads untrusted files in bulk (the fuzz
-// target) may lower it. A PNG is read as a PNG whatever its name; any other file by the reader its
-// extension names (a TGA called .bmp is an error from the BMP reader).
+// target) may lower it.
 struct ImageLimits {
     std::uint64_t maxValues = kMaxImageValues;
     int maxSide = kMaxImageSide;

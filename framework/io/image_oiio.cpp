@@ -40,6 +40,13 @@ bool readWithOiio(const char* path, const nm::ImageLimits& limits, nm::Image& im
     // A header is checked before anything is allocated for it: a few bytes must not claim gigabytes.
     error = nm::image_backend::oversizeReason("the image", spec.width, spec.height, spec.nchannels, limits);
     if (!error.empty()) return false;
+    // OpenImageIO 2.4 decodes CMYK TIFFs of 1-4 bits a sample into a buffer sized for 4 channels
+    // but expands them as 3 (issue #5315): a heap overflow.
+    if (spec.get_int_attribute("tiff:PhotometricInterpretation", -1) == 5 &&
+        spec.get_int_attribute("oiio:BitsPerSample", 8) < 8) {
+        error = "CMYK TIFFs with fewer than 8 bits a sample are not supported";
+        return false;
+    }
     // A tile is decoded into a buffer of its own size, whatever the image's.
     if (spec.tile_width > 0) {
         if (spec.tile_height <= 0 || spec.tile_depth > 1) {

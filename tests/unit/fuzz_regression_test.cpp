@@ -41,6 +41,19 @@ std::vector<unsigned char> bmpHeader(std::uint32_t width, std::uint32_t height, 
     return b;
 }
 
+// An 18-byte TGA header (uncompressed 24-bit, top row first) claiming width x height, then
+// `dataBytes` bytes.
+std::vector<unsigned char> tgaHeader(std::uint16_t width, std::uint16_t height, std::size_t dataBytes) {
+    std::vector<unsigned char> b(18 + dataBytes, 0x80);
+    std::fill(b.begin(), b.begin() + 18, 0);
+    b[2] = 2;  // true colour, uncompressed
+    b[12] = width & 0xFF, b[13] = width >> 8;
+    b[14] = height & 0xFF, b[15] = height >> 8;
+    b[16] = 24;
+    b[17] = 0x20;
+    return b;
+}
+
 }  // namespace
 
 // fuzz_nmf: a sliver triangle whose corner at the far vertex has an angle of ~1e-81 radians. The
@@ -63,26 +76,25 @@ TEST(FuzzRegression, TangentFrameOfATinyWeightedSumIsUnit) {
     }
 }
 
-// fuzz_image: a BMP header claiming far more pixels than the file holds must be refused with
-// nm::Error before anything is allocated (60000 x 60000 x 3 floats would be 40 GiB).
+// fuzz_image: a header claiming far more pixels than the file holds must be refused with nm::Error
+// before anything is allocated (60000 x 60000 x 3 floats would be 40 GiB). First found as a BMP.
 TEST(FuzzRegression, ImageHeaderClaimingGigabytesIsRefused) {
-    const auto path = nm::test::scratchDir() / "huge.bmp";
-    writeBytes(path, bmpHeader(60000, 60000, 24));
+    const auto path = nm::test::scratchDir() / "huge.tga";
+    writeBytes(path, tgaHeader(60000, 60000, 24));
     try {
         nm::readImage(path);
         FAIL() << "no error";
     } catch (const nm::Error& e) {
-        EXPECT_NE(std::string(e.what()).find("claims 60000x60000x3"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("claims 60000x60000x3 values"), std::string::npos) << e.what();
     }
 }
 
-// fuzz_image: the fuzzer's own input, an 8388611 x 2 BMP in 79 bytes. Within the size limit, but
-// asking OpenImageIO to convert while reading made it allocate a 6 GiB scanline buffer (256 rows of
-// 25 MB); reading in the file's own type needs only the image itself, and the truncated data is an
-// nm::Error.
+// fuzz_image: a wide, short, truncated image. As an 8388611 x 2 BMP in 79 bytes, asking OpenImageIO
+// to convert while reading made it allocate a 6 GiB scanline buffer (256 rows of 25 MB); pixels are
+// now read in the file's own type into the image itself, and the missing data is an nm::Error.
 TEST(FuzzRegression, WideTruncatedImageIsAnErrorNotAnAllocation) {
-    const auto path = nm::test::scratchDir() / "wide.bmp";
-    writeBytes(path, bmpHeader(8388611, 2, 25));
+    const auto path = nm::test::scratchDir() / "wide.tga";
+    writeBytes(path, tgaHeader(65535, 2, 25));
     EXPECT_THROW(nm::readImage(path), nm::Error);
 }
 
@@ -229,4 +241,19 @@ TEST(FuzzRegression, TiffTilesLargerThanTheLimitAreRefused) {
     EXPECT_NE(error.find("big-tiles.tif: each tile claims 32768x32768x1 values, more than the 268435456 nmkit reads"),
               std::string::npos)
         << error;
+}
+
+// fuzz_image: a 162-byte top-down BMP (3 x 2560) claiming RLE4 compression on 24-bit pixels made
+// OpenImageIO 2.4's BMP reader crash, and other RLE BMPs corrupted the heap (its RLE decoder writes
+// three channels whatever the image has, OpenImageIO issue #5158). BMP is not a format nmkit reads:
+// refused by name before OpenImageIO opens it, like every other format outside the list.
+TEST(FuzzRegression, BmpIsRefusedBeforeOpenImageIOSeesIt) {
+    auto rle = bmpHeader(3, static_cast<std::uint32_t>(-2560), 108);
+    rle[30] = 2;  // BI_RLE4
+    for (const auto& [name, bytes] : {std::pair{"rle.bmp", rle}, std::pair{"plain.bmp", bmpHeader(3, 2, 18)}}) {
+        const auto path = nm::test::scratchDir() / name;
+        writeBytes(path, bytes);
+        EXPECT_EQ(readImageError(path), path.string() + ": not an image nmkit reads: .png, .tga, .exr, .tif, .tiff, "
+                                                        ".jpg, .jpeg or .hdr was expected");
+    }
 }

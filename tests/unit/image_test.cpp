@@ -322,16 +322,17 @@ TEST(Image, TruncatedAndMisnamedFilesFailByNameOrReadAsTheirContent) {
     const auto misnamed = dir / "png-inside.tga";
     std::filesystem::copy_file(whole, misnamed);
     expectIdentical(nm::readImage(misnamed), nm::readImage(whole), "misnamed");
-    // ... but any other file is read by the reader its extension names, which gives its own reason.
-    const auto tga = dir / "tga-inside.bmp";
+    // ... but any other file is read by the reader its extension names, which gives its own reason;
+    // formats outside nmkit's list are refused by name (fuzz_regression_test).
+    const auto tga = dir / "tga-inside.jpg";
     nm::writeImage(dir / "real.tga", nm::Image(4, 4, 3, 0.5f));
     std::filesystem::copy_file(dir / "real.tga", tga);
     try {
         nm::readImage(tga);
-        ADD_FAILURE() << "a TGA named .bmp was read";
+        ADD_FAILURE() << "a TGA named .jpg was read";
     } catch (const nm::Error& e) {
         EXPECT_NE(std::string(e.what()).find(tga.string() + ": cannot read the image: "), std::string::npos) << e.what();
-        EXPECT_NE(std::string(e.what()).find("BMP"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("JPEG"), std::string::npos) << e.what();
     }
 }
 
