@@ -40,11 +40,10 @@ bool readWithOiio(const char* path, const nm::ImageLimits& limits, nm::Image& im
     // A header is checked before anything is allocated for it: a few bytes must not claim gigabytes.
     error = nm::image_backend::oversizeReason("the image", spec.width, spec.height, spec.nchannels, limits);
     if (!error.empty()) return false;
-    // OpenImageIO 2.4 decodes CMYK TIFFs of 1-4 bits a sample into a buffer sized for 4 channels
-    // but expands them as 3 (issue #5315): a heap overflow.
-    if (spec.get_int_attribute("tiff:PhotometricInterpretation", -1) == 5 &&
-        spec.get_int_attribute("oiio:BitsPerSample", 8) < 8) {
-        error = "CMYK TIFFs with fewer than 8 bits a sample are not supported";
+    // OpenImageIO 2.4 converts CMYK TIFFs to RGB with buffers sized for the wrong channel count:
+    // valgrind shows heap writes past the end for tiled 16-bit ones (and issue #5315 for 1-4 bits).
+    if (spec.get_int_attribute("tiff:PhotometricInterpretation", -1) == 5) {
+        error = "CMYK TIFFs are not supported (a grey, RGB or RGBA image was expected)";
         return false;
     }
     // A tile is decoded into a buffer of its own size, whatever the image's.
@@ -65,9 +64,11 @@ bool readWithOiio(const char* path, const nm::ImageLimits& limits, nm::Image& im
     const bool allFloat = spec.channelformats.empty() && spec.format == OIIO::TypeDesc::FLOAT;
     std::vector<unsigned char> raw(allFloat ? 0 : spec.image_bytes(true));
     void* native = allFloat ? static_cast<void*>(image.pixels.data()) : raw.data();
+    // Not read_native_tiles: it writes whole tiles, past the buffer's end when the image is not a
+    // multiple of the tile size (found by fuzz_image). read_tiles clips them, one row of tiles at a time.
     const bool read = spec.tile_width > 0
-                          ? in->read_native_tiles(0, 0, spec.x, spec.x + spec.width, spec.y, spec.y + spec.height,
-                                                  spec.z, spec.z + 1, 0, spec.nchannels, native)
+                          ? in->read_tiles(0, 0, spec.x, spec.x + spec.width, spec.y, spec.y + spec.height, spec.z,
+                                           spec.z + 1, 0, spec.nchannels, OIIO::TypeDesc::UNKNOWN, native)
                           : in->read_native_scanlines(0, 0, spec.y, spec.y + spec.height, spec.z, 0, spec.nchannels,
                                                       native);
     if (!read) {

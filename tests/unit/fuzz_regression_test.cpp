@@ -209,38 +209,99 @@ TEST(FuzzRegression, ExrRepeatedDataWindowMustAllBeWithinTheSideLimit) {
     EXPECT_NE(error.find("at most 65536 a side"), std::string::npos) << error;
 }
 
-// fuzz_image: a 1x1 tiled TIFF whose tiles claim 32768x32768 pixels. The image is within every
-// limit, but OpenImageIO decodes a tile into a buffer of the tile's size (the fuzzer's input asked
-// for 103 GB): tiles are held to the image limits too, before any pixel is read.
-TEST(FuzzRegression, TiffTilesLargerThanTheLimitAreRefused) {
+namespace {
+
+// A little-endian TIFF, 8 bits a sample, uncompressed, tiled: `tiles` holds each tile's bytes in
+// row-major tile order (tile size `tileSide`; a tile's byte count is what `tiles` gives it). Grey
+// unless `cmyk` (4 samples, photometric "separated").
+std::vector<unsigned char> tiledTiff(std::uint32_t width, std::uint32_t height, std::uint32_t tileSide,
+                                     const std::vector<std::vector<unsigned char>>& tiles, bool cmyk = false) {
     struct Entry {
         std::uint16_t tag, type;
-        std::uint32_t value;
+        std::uint32_t count, value;
     };
     constexpr std::uint16_t kShort = 3, kLong = 4;
-    const Entry entries[] = {{256, kShort, 1},     {257, kShort, 1},     {258, kShort, 8},  {259, kShort, 1},
-                             {262, kShort, 1},     {277, kShort, 1},     {284, kShort, 1},  {322, kLong, 32768},
-                             {323, kLong, 32768},  {324, kLong, 0},      {325, kLong, 1}};
-    const std::size_t count = std::size(entries), ifd = 8, data = ifd + 2 + 12 * count + 4;
-    std::vector<unsigned char> bytes(data + 1, 0);
+    const auto tileCount = static_cast<std::uint32_t>(tiles.size());
+    const std::size_t entryCount = 11, ifd = 8, offsets = ifd + 2 + 12 * entryCount + 4;
+    const std::size_t counts = offsets + 4 * tileCount, data = counts + 4 * tileCount;
+    const bool inline1 = tileCount == 1;  // one value sits in the entry itself
+    const Entry entries[entryCount] = {
+        {256, kLong, 1, width}, {257, kLong, 1, height}, {258, kShort, 1, 8}, {259, kShort, 1, 1},
+        {262, kShort, 1, cmyk ? 5u : 1u}, {277, kShort, 1, cmyk ? 4u : 1u}, {284, kShort, 1, 1}, {322, kLong, 1, tileSide},
+        {323, kLong, 1, tileSide}, {324, kLong, tileCount, inline1 ? static_cast<std::uint32_t>(data) : static_cast<std::uint32_t>(offsets)},
+        {325, kLong, tileCount, inline1 ? static_cast<std::uint32_t>(tiles[0].size()) : static_cast<std::uint32_t>(counts)}};
+    std::vector<unsigned char> bytes(data, 0);
     bytes[0] = bytes[1] = 'I';
     bytes[2] = 42;
     put32(bytes, 4, static_cast<std::uint32_t>(ifd));
-    bytes[ifd] = static_cast<unsigned char>(count);
-    for (std::size_t i = 0; i < count; ++i) {
+    bytes[ifd] = static_cast<unsigned char>(entryCount);
+    for (std::size_t i = 0; i < entryCount; ++i) {
         const std::size_t at = ifd + 2 + 12 * i;
         bytes[at] = entries[i].tag & 0xFF;
         bytes[at + 1] = entries[i].tag >> 8;
         bytes[at + 2] = static_cast<unsigned char>(entries[i].type);
-        put32(bytes, at + 4, 1);
-        put32(bytes, at + 8, entries[i].tag == 324 ? static_cast<std::uint32_t>(data) : entries[i].value);
+        put32(bytes, at + 4, entries[i].count);
+        put32(bytes, at + 8, entries[i].value);
     }
+    std::size_t at = data;
+    for (std::uint32_t t = 0; t < tileCount; ++t) {
+        if (!inline1) {
+            put32(bytes, offsets + 4 * t, static_cast<std::uint32_t>(at));
+            put32(bytes, counts + 4 * t, static_cast<std::uint32_t>(tiles[t].size()));
+        }
+        bytes.insert(bytes.end(), tiles[t].begin(), tiles[t].end());
+        at += tiles[t].size();
+    }
+    return bytes;
+}
+
+}  // namespace
+
+// fuzz_image: a 1x1 tiled TIFF whose tiles claim 32768x32768 pixels. The image is within every
+// limit, but OpenImageIO decodes a tile into a buffer of the tile's size (the fuzzer's input asked
+// for 103 GB): tiles are held to the image limits too, before any pixel is read.
+TEST(FuzzRegression, TiffTilesLargerThanTheLimitAreRefused) {
     const auto path = nm::test::scratchDir() / "big-tiles.tif";
-    writeBytes(path, bytes);
+    writeBytes(path, tiledTiff(1, 1, 32768, {{0}}));
     const std::string error = readImageError(path);
     EXPECT_NE(error.find("big-tiles.tif: each tile claims 32768x32768x1 values, more than the 268435456 nmkit reads"),
               std::string::npos)
         << error;
+}
+
+// fuzz_image: a valid 37x21 TIFF in 16x16 tiles (so the last column and row of tiles hang over the
+// edge). OpenImageIO's read_native_tiles wrote the whole overhanging tiles into the image-sized
+// buffer, past its end (the fuzzer saw the heap corrupted; valgrind showed the write). Every pixel
+// must come back exactly, and nothing else be written (the sanitizer build checks that).
+TEST(FuzzRegression, TiledImagesNotAMultipleOfTheTileSizeReadExactly) {
+    const int width = 37, height = 21, side = 16, across = 3, down = 2;
+    const auto value = [](int x, int y) { return static_cast<unsigned char>((x * 7 + y * 13) % 251); };
+    std::vector<std::vector<unsigned char>> tiles;
+    for (int ty = 0; ty < down; ++ty)
+        for (int tx = 0; tx < across; ++tx) {
+            std::vector<unsigned char> tile(side * side, 0);
+            for (int y = 0; y < side; ++y)
+                for (int x = 0; x < side; ++x) tile[y * side + x] = value(tx * side + x, ty * side + y);
+            tiles.push_back(tile);
+        }
+    const auto path = nm::test::scratchDir() / "tiled.tif";
+    writeBytes(path, tiledTiff(width, height, side, tiles));
+    const nm::Image image = nm::readImage(path);
+    ASSERT_EQ(image.width, width);
+    ASSERT_EQ(image.height, height);
+    ASSERT_EQ(image.channels, 1);
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x)
+            ASSERT_EQ(image.at(x, y)[0], static_cast<float>(value(x, y)) * (1.0f / 255.0f)) << x << "," << y;
+}
+
+// OpenImageIO 2.4 converts CMYK TIFFs to RGB with buffers sized for the wrong channel count
+// (valgrind: heap writes past the end for tiled 16-bit ones): refused after the header is read.
+TEST(FuzzRegression, CmykTiffIsRefused) {
+    const auto path = nm::test::scratchDir() / "cmyk.tif";
+    writeBytes(path, tiledTiff(5, 3, 16, {std::vector<unsigned char>(16 * 16 * 4, 0x40)}, true));
+    EXPECT_EQ(readImageError(path),
+              path.string() + ": CMYK TIFFs are not supported (a grey, RGB or RGBA image was expected)");
 }
 
 // fuzz_image: a 162-byte top-down BMP (3 x 2560) claiming RLE4 compression on 24-bit pixels made
