@@ -1,6 +1,7 @@
 // libFuzzer target: nm::readImage. The first byte picks the file extension (and so the reader, but
 // for PNGs, which libpng reads whatever their name), the rest is the file.
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <typeinfo>
 
@@ -8,6 +9,7 @@
 
 #include "core/error.h"
 #include "io/image.h"
+#include "io/image_backend.h"
 #include "support.h"
 
 namespace {
@@ -22,7 +24,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     nm::Image image;
     try {
         image = nm::readImage(path, kLimits);
-    } catch (const nm::Error&) {
+    } catch (const nm::Error& e) {
+        // The guard band after the pixels caught a decoder writing past them.
+        if (std::strstr(e.what(), nm::image_backend::kOverrunMessage)) nm::fuzz::bug(e.what());
         return 0;
     } catch (const std::exception& e) {
         nm::fuzz::bug(fmt::format("readImage threw {} instead of nm::Error: {}", typeid(e).name(), e.what()));

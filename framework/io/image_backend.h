@@ -26,6 +26,8 @@ using NmkitImageWriteFn = bool (*)(const char* path, int width, int height, int 
 namespace nm::image_backend {
 inline constexpr const char* kReadSymbol = "nmkit_image_read";
 inline constexpr const char* kWriteSymbol = "nmkit_image_write";
+// The error when a decoder wrote past the pixel buffer (fuzz_image treats it as a bug).
+inline constexpr const char* kOverrunMessage = "the decoder wrote past the end of the image buffer (an OpenImageIO bug)";
 
 // Why an image (or one of its tiles: `what` names it) claiming width x height x channels is refused,
 // or "" when `limits` allow it: one wording for the layer's own PNG decoder and the module.

@@ -1,6 +1,7 @@
 // The OpenImageIO back end of io/image.h, built as the module nmkit_image_oiio that io/image.cpp
 // loads on first use (see io/image_backend.h). The only file that includes OpenImageIO: it bundles
 // its own copy of fmt, which must not meet ours. Nothing here throws across the module boundary.
+#include <algorithm>
 #include <cstdint>
 #include <exception>
 #include <string>
@@ -18,6 +19,9 @@ namespace {
 // otherwise offer a file its reader rejects to every other reader (RAW, WebP, ...), which buries the
 // reader's own reason under the last one's and cost ~1 ms a file in allocations.
 const bool kExtensionPicksReader = [] { return OIIO::attribute("try_all_readers", 0); }();
+
+constexpr std::size_t kGuardBytes = 4096;
+constexpr unsigned char kGuardByte = 0xA5;
 
 bool readWithOiio(const char* path, const nm::ImageLimits& limits, nm::Image& image, std::string& error) {
     OIIO::ImageSpec config;
@@ -42,8 +46,16 @@ bool readWithOiio(const char* path, const nm::ImageLimits& limits, nm::Image& im
     if (!error.empty()) return false;
     // OpenImageIO 2.4 converts CMYK TIFFs to RGB with buffers sized for the wrong channel count:
     // valgrind shows heap writes past the end for tiled 16-bit ones (and issue #5315 for 1-4 bits).
-    if (spec.get_int_attribute("tiff:PhotometricInterpretation", -1) == 5) {
+    const int photometric = spec.get_int_attribute("tiff:PhotometricInterpretation", -1);
+    if (photometric == 5) {
         error = "CMYK TIFFs are not supported (a grey, RGB or RGBA image was expected)";
+        return false;
+    }
+    // "Min is white" is defined for grey images only; on an RGB one OpenImageIO 2.4 inverted values
+    // past the end of the buffer (fuzz_image's input: 3 x 882, zip, 32 rows a strip).
+    if (photometric == 0 && spec.nchannels > 2) {
+        error = "a min-is-white TIFF must be grey (1 channel, or 2 with alpha), not " +
+                std::to_string(spec.nchannels) + " channels";
         return false;
     }
     // A tile is decoded into a buffer of its own size, whatever the image's.
@@ -62,8 +74,16 @@ bool readWithOiio(const char* path, const nm::ImageLimits& limits, nm::Image& im
     // buffer of 256 rows per call, whatever the image's height (a 1-row image 65,536 RGBA floats wide
     // costs 256 MB), and converts through another.
     const bool allFloat = spec.channelformats.empty() && spec.format == OIIO::TypeDesc::FLOAT;
-    std::vector<unsigned char> raw(allFloat ? 0 : spec.image_bytes(true));
-    void* native = allFloat ? static_cast<void*>(image.pixels.data()) : raw.data();
+    const std::size_t bytes = spec.image_bytes(true);
+    std::vector<unsigned char> raw;
+    // A guard band after the pixels: OpenImageIO 2.4's readers have written past their buffer (see
+    // below and fuzz_regression_test); one that does is an error here, not a corrupted heap.
+    if (allFloat)
+        image.pixels.resize(image.pixels.size() + kGuardBytes / sizeof(float));
+    else
+        raw.resize(bytes + kGuardBytes);
+    auto* native = allFloat ? reinterpret_cast<unsigned char*>(image.pixels.data()) : raw.data();
+    std::fill(native + bytes, native + bytes + kGuardBytes, kGuardByte);
     // Not read_native_tiles: it writes whole tiles, past the buffer's end when the image is not a
     // multiple of the tile size (found by fuzz_image). read_tiles clips them, one row of tiles at a time.
     const bool read = spec.tile_width > 0
@@ -71,6 +91,11 @@ bool readWithOiio(const char* path, const nm::ImageLimits& limits, nm::Image& im
                                            spec.z + 1, 0, spec.nchannels, OIIO::TypeDesc::UNKNOWN, native)
                           : in->read_native_scanlines(0, 0, spec.y, spec.y + spec.height, spec.z, 0, spec.nchannels,
                                                       native);
+    if (std::any_of(native + bytes, native + bytes + kGuardBytes, [](unsigned char b) { return b != kGuardByte; })) {
+        error = std::string(nm::image_backend::kOverrunMessage);
+        return false;
+    }
+    if (allFloat) image.pixels.resize(image.pixels.size() - kGuardBytes / sizeof(float));
     if (!read) {
         error = "cannot decode the image: " + in->geterror();
         return false;
