@@ -100,6 +100,15 @@ bool readWithOiio(const char* path, const nm::ImageLimits& limits, nm::Image& im
         error = "cannot decode the image: " + in->geterror();
         return false;
     }
+    if (spec.channelformats.empty() && !allFloat) {  // one type for every channel: one pass
+        if (!OIIO::convert_pixel_values(spec.format, raw.data(), OIIO::TypeDesc::FLOAT, image.pixels.data(),
+                                        static_cast<int>(image.pixels.size()))) {
+            error = "cannot convert the image's pixel type to float";
+            return false;
+        }
+        in->close();
+        return true;
+    }
     // Channel by channel: a file may store each in its own type (an EXR with half and float).
     const OIIO::stride_t pixelBytes = static_cast<OIIO::stride_t>(spec.pixel_bytes(true));
     const OIIO::stride_t floatPixel = static_cast<OIIO::stride_t>(sizeof(float)) * spec.nchannels;
