@@ -69,7 +69,10 @@ bool readWithOiio(const char* path, const nm::ImageLimits& limits, nm::Image& im
         error = nm::image_backend::oversizeReason("each tile", spec.tile_width, spec.tile_height, spec.nchannels, limits);
         if (!error.empty()) return false;
     }
-    image = nm::Image(spec.width, spec.height, spec.nchannels);
+    image.width = spec.width;
+    image.height = spec.height;
+    image.channels = spec.nchannels;
+    const std::size_t values = std::size_t(spec.width) * std::size_t(spec.height) * std::size_t(spec.nchannels);
     // The file's own pixels, read straight into one buffer and converted here: read_image keeps a
     // buffer of 256 rows per call, whatever the image's height (a 1-row image 65,536 RGBA floats wide
     // costs 256 MB), and converts through another.
@@ -78,10 +81,14 @@ bool readWithOiio(const char* path, const nm::ImageLimits& limits, nm::Image& im
     std::vector<unsigned char> raw;
     // A guard band after the pixels: OpenImageIO 2.4's readers have written past their buffer (see
     // below and fuzz_regression_test); one that does is an error here, not a corrupted heap.
-    if (allFloat)
-        image.pixels.resize(image.pixels.size() + kGuardBytes / sizeof(float));
-    else
+    constexpr std::size_t kGuardFloats = kGuardBytes / sizeof(float);
+    if (allFloat) {
+        image.pixels.reserve(values + kGuardFloats);  // so dropping the guard later moves nothing
+        image.pixels.resize(values + kGuardFloats);
+    } else {
+        image.pixels.resize(values);
         raw.resize(bytes + kGuardBytes);
+    }
     auto* native = allFloat ? reinterpret_cast<unsigned char*>(image.pixels.data()) : raw.data();
     std::fill(native + bytes, native + bytes + kGuardBytes, kGuardByte);
     // Not read_native_tiles: it writes whole tiles, past the buffer's end when the image is not a
@@ -95,7 +102,7 @@ bool readWithOiio(const char* path, const nm::ImageLimits& limits, nm::Image& im
         error = std::string(nm::image_backend::kOverrunMessage);
         return false;
     }
-    if (allFloat) image.pixels.resize(image.pixels.size() - kGuardBytes / sizeof(float));
+    if (allFloat) image.pixels.resize(values);
     if (!read) {
         error = "cannot decode the image: " + in->geterror();
         return false;
