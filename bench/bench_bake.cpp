@@ -94,46 +94,29 @@ BareRays normalRays(const nm::Mesh& low, int size) {
     return rays;
 }
 
-void trace16(RTCScene scene, const BareRays& rays, float sign, const std::vector<float>& tfar, std::vector<float>& t,
-             std::vector<std::uint32_t>& prim) {
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;  // as the baker (coherent packets leak)
+// Closest hits of every ray, in packets of this CPU's native width (the baker's batch call, nothing else).
+void traceAll(const nm::bake::RayScene& scene, const BareRays& rays, float sign, const std::vector<float>& tfar,
+              std::vector<float>& t, std::vector<std::uint32_t>& prim) {
     const std::size_t n = rays.origin.size();
-    t.assign(n, INFINITY);
-    prim.assign(n, 0);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, (n + 15) / 16, 64), [&](const tbb::blocked_range<std::size_t>& r) {
-    const nm::bake::FlushToZeroScope flushToZero;
-    RTCIntersectContext ctx = context;
-    RTCRayHit16 p;
-    alignas(64) int valid[16];
-    for (std::size_t f = 16 * r.begin(); f < std::min(n, 16 * r.end()); f += 16) {
-        for (std::size_t j = 0; j < 16; ++j) {
-            const std::size_t k = f + j;
-            valid[j] = k < n ? -1 : 0;
-            if (k >= n) continue;
-            p.ray.org_x[j] = rays.origin[k].x;
-            p.ray.org_y[j] = rays.origin[k].y;
-            p.ray.org_z[j] = rays.origin[k].z;
-            p.ray.dir_x[j] = sign * rays.direction[k].x;
-            p.ray.dir_y[j] = sign * rays.direction[k].y;
-            p.ray.dir_z[j] = sign * rays.direction[k].z;
-            p.ray.tnear[j] = 0.0f;
-            p.ray.tfar[j] = tfar.empty() ? INFINITY : tfar[k];
-            p.ray.time[j] = 0.0f;
-            p.ray.mask[j] = 0xFFFFFFFFu;
-            p.ray.id[j] = static_cast<unsigned>(j);
-            p.ray.flags[j] = 0;
-            p.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
+    std::vector<nm::bake::RayQuery> queries(n);
+    for (std::size_t k = 0; k < n; ++k)
+        queries[k] = {rays.origin[k], sign * rays.direction[k], tfar.empty() ? INFINITY : tfar[k]};
+    std::vector<nm::bake::RayAnswer> answers(n);
+    constexpr std::size_t kBatch = 1024;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, (n + kBatch - 1) / kBatch), [&](const tbb::blocked_range<std::size_t>& r) {
+        const nm::bake::FlushToZeroScope flushToZero;
+        nm::bake::RayPacketMemory memory;
+        for (std::size_t b = r.begin(); b != r.end(); ++b) {
+            const std::size_t first = b * kBatch;
+            scene.intersect(queries.data() + first, std::min(kBatch, n - first), answers.data() + first, memory);
         }
-        rtcIntersect16(valid, scene, &ctx, &p);
-        for (std::size_t j = 0; j < 16 && f + j < n; ++j)
-            if (p.hit.geomID[j] != RTC_INVALID_GEOMETRY_ID) {
-                t[f + j] = p.ray.tfar[j];
-                prim[f + j] = p.hit.primID[j];
-            }
-    }
     });
+    t.resize(n);
+    prim.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+        t[k] = answers[k].t;
+        prim[k] = answers[k].triangle;
+    }
 }
 
 void bareEmbree(benchmark::State& state, const char* low, const char* high, int size, int occlusionRays, bool packets = false) {
@@ -150,8 +133,8 @@ void bareEmbree(benchmark::State& state, const char* low, const char* high, int 
     // Hemisphere rays from the chosen hit points, prepared outside the timing.
     std::vector<RTCRay> hemisphere;
     if (occlusionRays > 0) {
-        trace16(scene.scene(), rays, 1.0f, {}, tf, pf);
-        trace16(scene.scene(), rays, -1.0f, tf, tb, pb);
+        traceAll(scene, rays, 1.0f, {}, tf, pf);
+        traceAll(scene, rays, -1.0f, tf, tb, pb);
         const std::vector<glm::vec2> points = nm::bake::hammersley(occlusionRays);
         hemisphere.reserve(rays.origin.size() * points.size());
         for (std::size_t i = 0; i < rays.origin.size(); ++i) {
@@ -181,8 +164,8 @@ void bareEmbree(benchmark::State& state, const char* low, const char* high, int 
     double count = 0;
     for (auto _ : state) {
         if (occlusionRays == 0) {
-            trace16(scene.scene(), rays, 1.0f, {}, tf, pf);
-            trace16(scene.scene(), rays, -1.0f, tf, tb, pb);
+            traceAll(scene, rays, 1.0f, {}, tf, pf);
+            traceAll(scene, rays, -1.0f, tf, tb, pb);
             count += 2.0 * static_cast<double>(rays.origin.size());
         } else {
             state.PauseTiming();

@@ -75,60 +75,6 @@ std::vector<HighTriangle> highTriangles(const Mesh& mesh) {
     return table;
 }
 
-struct RayQuery {
-    glm::vec3 origin, direction;
-    float tfar;
-};
-
-struct RayAnswer {
-    float t = kInf;  // kInf: miss
-    std::uint32_t triangle = 0;
-    float u = 0.0f, v = 0.0f;
-};
-
-// Closest hits for a batch of rays, 16 at a time.
-void intersectPackets(RTCScene scene, const RayQuery* queries, std::size_t count, RayAnswer* answers) {
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    // Not COHERENT: Embree 3.13's coherent packet traversal let rays slip through a closed mesh
-    // (BakeSphere test); the incoherent path finds every hit single rays find.
-    context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-    RTCRayHit16 packet;
-    alignas(64) int valid[16];
-    for (std::size_t first = 0; first < count; first += 16) {
-        const std::size_t n = std::min<std::size_t>(16, count - first);
-        for (std::size_t j = 0; j < 16; ++j) {
-            if (j >= n || !(queries[first + j].tfar >= 0.0f)) {  // tfar < 0: no ray
-                valid[j] = 0;
-                continue;
-            }
-            const RayQuery& q = queries[first + j];
-            valid[j] = -1;
-            packet.ray.org_x[j] = q.origin.x;
-            packet.ray.org_y[j] = q.origin.y;
-            packet.ray.org_z[j] = q.origin.z;
-            packet.ray.dir_x[j] = q.direction.x;
-            packet.ray.dir_y[j] = q.direction.y;
-            packet.ray.dir_z[j] = q.direction.z;
-            packet.ray.tnear[j] = 0.0f;
-            packet.ray.tfar[j] = q.tfar;
-            packet.ray.time[j] = 0.0f;
-            packet.ray.mask[j] = 0xFFFFFFFFu;
-            packet.ray.id[j] = static_cast<unsigned>(j);
-            packet.ray.flags[j] = 0;
-            packet.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
-        }
-        rtcIntersect16(valid, scene, &context, &packet);
-        for (std::size_t j = 0; j < n; ++j) {
-            RayAnswer& a = answers[first + j];
-            if (valid[j] && packet.hit.geomID[j] != RTC_INVALID_GEOMETRY_ID)
-                a = {packet.ray.tfar[j], packet.hit.primID[j], packet.hit.u[j], packet.hit.v[j]};
-            else
-                a = RayAnswer{};
-        }
-    }
-}
-
 RayAnswer intersectOne(const RayScene& scene, const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar) {
     RayScene::Hit hit;
     if (!scene.intersect(origin, direction, tnear, tfar, &hit)) return {};
@@ -292,7 +238,7 @@ private:
             const float tfar = s.valid ? settings_.maxDistance : -1.0f;
             queries_[i] = extruded ? RayQuery{s.inwardOrigin, s.inwardDirection, tfar} : RayQuery{s.position, s.normal, tfar};
         }
-        intersectPackets(high_.scene(), queries_.data(), n, answers_.data());
+        high_.intersect(queries_.data(), n, answers_.data(), packetMemory_);
         if (back) {
             // Behind, only hits no further than the one in front can win: bound the search by it.
             for (std::size_t i = 0; i < n; ++i) {
@@ -303,7 +249,7 @@ private:
                                         : settings_.maxDistance;
                 queries_[n + i] = {s.position, -s.normal, s.valid ? std::min(front, settings_.maxDistance) : -1.0f};
             }
-            intersectPackets(high_.scene(), queries_.data() + n, n, answers_.data() + n);
+            high_.intersect(queries_.data() + n, n, answers_.data() + n, packetMemory_);
         }
         for (std::size_t i = 0; i < n; ++i) {
             if (!samples_[i].valid) continue;
@@ -574,6 +520,7 @@ private:
     std::vector<RayQuery> queries_;
     std::vector<RayAnswer> answers_;
     std::vector<RTCRay> occlusionRays_;
+    RayPacketMemory packetMemory_;
     std::uint64_t degenerateFrames_ = 0;
 };
 

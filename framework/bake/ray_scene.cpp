@@ -1,7 +1,9 @@
 #include "bake/ray_scene.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <string>
 
 #include <embree3/rtcore.h>
@@ -28,12 +30,91 @@ void onEmbreeError(void* user, RTCError code, const char* message) {
     *last = fmt::format("Embree error {}: {}", static_cast<int>(code), message ? message : "");
 }
 
+static_assert(sizeof(RayPacketMemory) >= sizeof(RTCRayHit16) && alignof(RayPacketMemory) >= alignof(RTCRayHit16));
+
+// rtcIntersect4/8/16 and the matching packet type for a width.
+template <int W> struct Packet;
+template <> struct Packet<4> {
+    using Type = RTCRayHit4;
+    static void trace(const int* valid, RTCScene s, RTCIntersectContext* c, Type* p) { rtcIntersect4(valid, s, c, p); }
+};
+template <> struct Packet<8> {
+    using Type = RTCRayHit8;
+    static void trace(const int* valid, RTCScene s, RTCIntersectContext* c, Type* p) { rtcIntersect8(valid, s, c, p); }
+};
+template <> struct Packet<16> {
+    using Type = RTCRayHit16;
+    static void trace(const int* valid, RTCScene s, RTCIntersectContext* c, Type* p) { rtcIntersect16(valid, s, c, p); }
+};
+
+template <int W>
+void intersectPackets(RTCScene scene, const RayQuery* queries, std::size_t count, RayAnswer* answers,
+                      RayPacketMemory& memory) {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    // Not COHERENT: Embree 3.13's coherent packet traversal let rays slip through a closed mesh
+    // (BakeSphere test); the incoherent path finds every hit single rays find.
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    auto& packet = *reinterpret_cast<typename Packet<W>::Type*>(memory.bytes.data());
+    alignas(64) int valid[W];
+    for (std::size_t first = 0; first < count; first += W) {
+        const std::size_t n = std::min<std::size_t>(W, count - first);
+        for (std::size_t j = 0; j < W; ++j) {
+            const bool active = j < n && queries[first + j].tfar >= 0.0f;
+            // An inactive lane is still a well-formed empty ray (tnear 0 > tfar -inf, mask 0): Embree's
+            // fallback for packets wider than the CPU's ignores the valid mask and reads every lane.
+            static const RayQuery none{glm::vec3(0.0f), glm::vec3(0.0f, 0.0f, 1.0f), -std::numeric_limits<float>::infinity()};
+            const RayQuery& q = active ? queries[first + j] : none;
+            valid[j] = active ? -1 : 0;
+            packet.ray.org_x[j] = q.origin.x;
+            packet.ray.org_y[j] = q.origin.y;
+            packet.ray.org_z[j] = q.origin.z;
+            packet.ray.dir_x[j] = q.direction.x;
+            packet.ray.dir_y[j] = q.direction.y;
+            packet.ray.dir_z[j] = q.direction.z;
+            packet.ray.tnear[j] = 0.0f;
+            packet.ray.tfar[j] = q.tfar;
+            packet.ray.time[j] = 0.0f;
+            packet.ray.mask[j] = active ? 0xFFFFFFFFu : 0u;
+            packet.ray.id[j] = static_cast<unsigned>(j);
+            packet.ray.flags[j] = 0;
+            packet.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
+        }
+        Packet<W>::trace(valid, scene, &context, &packet);
+        for (std::size_t j = 0; j < n; ++j) {
+            RayAnswer& a = answers[first + j];
+            if (valid[j] && packet.hit.geomID[j] != RTC_INVALID_GEOMETRY_ID)
+                a = {packet.ray.tfar[j], packet.hit.primID[j], packet.hit.u[j], packet.hit.v[j]};
+            else
+                a = RayAnswer{};
+        }
+    }
+}
+
+int nativePacketWidth(RTCDevice device) {
+    if (rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED)) return 16;
+    if (rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_NATIVE_RAY8_SUPPORTED)) return 8;
+    if (rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_NATIVE_RAY4_SUPPORTED)) return 4;
+    return 1;
+}
+
 }  // namespace
 
+std::string embreeDeviceConfig() {
+    const char* config = std::getenv("NMKIT_EMBREE_CONFIG");
+    return config ? config : "";
+}
+
 RayScene::RayScene(const Mesh& mesh) : mesh_(mesh) {
-    device_ = rtcNewDevice(nullptr);
-    if (!device_) throw Error(fmt::format("cannot start Embree (error {})", static_cast<int>(rtcGetDeviceError(nullptr))));
+    const std::string config = embreeDeviceConfig();
+    device_ = rtcNewDevice(config.empty() ? nullptr : config.c_str());
+    if (!device_) {
+        const RTCError code = rtcGetDeviceError(nullptr);  // reading it clears it: once
+        throw Error(fmt::format("cannot start Embree with NMKIT_EMBREE_CONFIG \"{}\" (error {}{})", config,
+                                static_cast<int>(code), code == RTC_ERROR_UNSUPPORTED_CPU ? ": this CPU lacks that ISA" : ""));
+    }
     rtcSetDeviceErrorFunction(device_, onEmbreeError, &lastError_);
+    packetWidth_ = nativePacketWidth(device_);
 
     scene_ = rtcNewScene(device_);
     rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
@@ -89,6 +170,23 @@ bool RayScene::intersect(const glm::vec3& origin, const glm::vec3& direction, fl
     hit->triangle = rh.hit.primID;
     hit->barycentrics = glm::vec3(1.0f - rh.hit.u - rh.hit.v, rh.hit.u, rh.hit.v);
     return true;
+}
+
+void RayScene::intersect(const RayQuery* queries, std::size_t count, RayAnswer* answers, RayPacketMemory& memory,
+                         int width) const {
+    switch (width == 0 ? packetWidth_ : width) {
+    case 16: return intersectPackets<16>(scene_, queries, count, answers, memory);
+    case 8: return intersectPackets<8>(scene_, queries, count, answers, memory);
+    case 4: return intersectPackets<4>(scene_, queries, count, answers, memory);
+    default:
+        for (std::size_t i = 0; i < count; ++i) {
+            Hit hit;
+            const RayQuery& q = queries[i];
+            answers[i] = q.tfar >= 0.0f && intersect(q.origin, q.direction, 0.0f, q.tfar, &hit)
+                             ? RayAnswer{hit.t, hit.triangle, hit.barycentrics.y, hit.barycentrics.z}
+                             : RayAnswer{};
+        }
+    }
 }
 
 void RayScene::release() {

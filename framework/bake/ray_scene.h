@@ -1,6 +1,9 @@
 #pragma once
 // The high-poly mesh as an Embree 3 scene. Embree types stay inside ray_scene.cpp and the baker.
+#include <array>
+#include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -27,6 +30,29 @@ private:
     unsigned savedControl_;
 };
 
+// One ray of a batch: from `origin` along `direction` over [0, tfar]. tfar < 0 (or NaN) means no ray.
+struct RayQuery {
+    glm::vec3 origin{0.0f}, direction{0.0f};
+    float tfar = -1.0f;
+};
+
+// The closest hit of a RayQuery; t is infinite on a miss (and for no ray).
+struct RayAnswer {
+    float t = std::numeric_limits<float>::infinity();
+    std::uint32_t triangle = 0;
+    float u = 0.0f, v = 0.0f;
+};
+
+// Memory for one ray packet of the widest kind (16 lanes), 64-byte aligned as Embree asks. The caller owns
+// it so that a thread reuses one, and a test can poison it before a batch.
+struct alignas(64) RayPacketMemory {
+    std::array<std::byte, 1280> bytes;
+};
+
+// Embree's device configuration (rtcNewDevice): NMKIT_EMBREE_CONFIG when set, e.g. "isa=sse4.2" to run
+// the SSE4.2 kernels on an AVX2 CPU or "verbose=2" to print the kernels chosen; else Embree's defaults.
+std::string embreeDeviceConfig();
+
 class RayScene {
 public:
     // Builds the BVH single-threaded, so its layout (and which of two equidistant triangles a ray
@@ -45,6 +71,13 @@ public:
     };
     // The closest hit of one ray in [tnear, tfar]; false on a miss.
     bool intersect(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar, Hit* hit) const;
+    // Closest hits for `count` rays, traced in packets of `width` lanes (0: packetWidth()). Lanes without a
+    // ray hold a ray Embree can read safely: its fallback for packets wider than the CPU's reads them.
+    void intersect(const RayQuery* queries, std::size_t count, RayAnswer* answers, RayPacketMemory& memory,
+                   int width = 0) const;
+    // The packet width this CPU's Embree kernels trace natively (16 with AVX-512, 8 with AVX/AVX2, 4 with
+    // SSE), or 1 when the library has no packet kernels.
+    int packetWidth() const { return packetWidth_; }
     const Mesh& mesh() const { return mesh_; }
     // Scene size, for self-intersection offsets.
     float extent() const { return extent_; }
@@ -56,6 +89,7 @@ private:
     RTCSceneTy* scene_ = nullptr;
     const Mesh& mesh_;
     float extent_ = 1.0f;
+    int packetWidth_ = 1;
     std::string lastError_;
 };
 
