@@ -6,21 +6,16 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
-nmkit=build/bin/nmkit
 out=out/default-scene
-mkdir -p "$out"
-[ -f "$out/ring-high.ply" ] || "$nmkit" generate embossed-ring -o "$out/ring-high.ply"
-"$nmkit" pipeline "$out/ring-high.ply" -o "$out/ring.gltf" --triangles 3000 --size 1024 --occlusion 69
-"$nmkit" render "$out/ring.gltf" --effect occlusion --tangent-normal-map "$out/ring_normal.png" \
-  --occlusion-map "$out/ring_occlusion.png" --size 1024x768 -o "$out/low-poly-baked.png"
-"$nmkit" render "$out/ring.gltf" --effect gouraud --size 1024x768 -o "$out/low-poly-gouraud.png"
-"$nmkit" render "$out/ring-high.ply" --effect gouraud --size 1024x768 -o "$out/high-poly.png"
+bash scripts/main-job.sh build/bin/nmkit "$out"
+bash scripts/check-main-job.sh "$out"
 echo
 echo "default scene: $(pwd)/$out/low-poly-baked.png"
 echo "  3,000-triangle ring with its baked tangent-space normal and occlusion maps; compare with"
 echo "  $out/low-poly-gouraud.png (the same triangles, vertex lighting) and"
 echo "  $out/high-poly.png (the 393,216-triangle original)"
-if [ -n "${DISPLAY:-}" ] && "$nmkit" view --help >/dev/null 2>&1; then
+nmkit=build/bin/nmkit
+if [ -n "${DISPLAY:-}" ] && [ -z "${CI:-}" ] && "$nmkit" view --help >/dev/null 2>&1; then
   echo "opening the viewer: drag to orbit, wheel to zoom, 1-9 effects, s split screen, h help, q / Esc quit"
   "$nmkit" view
 fi

@@ -20,3 +20,13 @@ foreach(dir ${NMKIT_DEMO_DIRS})
     set_tests_properties(demo-${name} PROPERTIES TIMEOUT 240)
   endif()
 endforeach()
+
+# The main job, small (tests/main_job_small.sh).
+add_test(NAME main-job-small COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/main_job_small.sh $<TARGET_FILE:nmkit>)
+set_tests_properties(main-job-small PROPERTIES TIMEOUT 240)
+
+# The bake tests once per Embree ISA (tests/isa_run.sh); an ISA this CPU lacks is reported as skipped.
+foreach(isa sse2 sse4.2 avx avx2 avx512)
+  add_test(NAME isa-${isa} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/isa_run.sh ${isa} $<TARGET_FILE:nmkit_tests> $<TARGET_FILE:nmkit>)
+  set_tests_properties(isa-${isa} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+endforeach()

@@ -28,18 +28,36 @@ ArgParser& ArgParser::positional(std::string name, std::string help, std::string
     return *this;
 }
 
+namespace {
+
+// "  NAME  HELP": HELP in a column of its own, its own line breaks indented to that column; a NAME too
+// wide for its column puts HELP on the next line.
+std::string helpRow(const std::string& name, const std::string& help) {
+    constexpr std::size_t kColumn = 24;
+    const std::string indent(2 + kColumn + 1, ' ');
+    std::string row = fmt::format("  {:<{}} ", name, kColumn);
+    if (name.size() > kColumn) row = "  " + name + "\n" + indent;
+    for (const char c : help) {
+        row += c;
+        if (c == '\n') row += indent;
+    }
+    return row + "\n";
+}
+
+}  // namespace
+
 std::string ArgParser::help() const {
     std::string usage = "usage: " + program_ + " [options]";
     for (const Positional& p : positionals_) usage += p.required ? " " + p.name : " [" + p.name + "]";
     std::string text = usage + "\n\n" + summary_ + "\n";
     if (!positionals_.empty()) text += "\narguments:\n";
-    for (const Positional& p : positionals_) text += fmt::format("  {:<24} {}\n", p.name, p.help);
+    for (const Positional& p : positionals_) text += helpRow(p.name, p.help);
     text += "\noptions:\n";
     for (const Option& o : options_) {
         std::string left = o.valueName.empty() ? o.name : o.name + " " + o.valueName;
-        text += fmt::format("  {:<24} {}\n", left, o.help);
+        text += helpRow(left, o.help);
     }
-    text += fmt::format("  {:<24} {}\n", "--help", "show this help");
+    text += helpRow("--help", "show this help");
     return text;
 }
 

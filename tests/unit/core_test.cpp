@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/mesh.h"
 #include "io/image.h"
+#include "support/run_tool.h"
 #include "support/test_data.h"
 
 namespace {
@@ -138,4 +139,36 @@ TEST(Args, ParsesOptionsFlagsAndPositionals) {
     EXPECT_THROW(p.parse(4, const_cast<char**>(bad)), nm::Error);
     const char* unknown[] = {"x", "--frobnicate"};
     EXPECT_THROW(p.parse(2, const_cast<char**>(unknown)), nm::Error);
+}
+
+// Multi-line help stays in its column, and a name wider than the column puts its help on the next line.
+TEST(Args, HelpKeepsEveryLineOfADescriptionInItsColumn) {
+    std::string v;
+    nm::ArgParser p("nmkit x", "test");
+    p.option("--tangents", "auto|nmkit|mikktspace", "first line\nsecond line", [&](const std::string& s) { v = s; });
+    p.option("--size", "N", "one\ntwo", [&](const std::string& s) { v = s; });
+    const std::string help = p.help();
+    const std::string column(27, ' ');
+    EXPECT_NE(help.find("  --tangents auto|nmkit|mikktspace\n" + column + "first line\n" + column + "second line\n"), std::string::npos)
+        << help;
+    EXPECT_NE(help.find("  --size N" + std::string(17, ' ') + "one\n" + column + "two\n"), std::string::npos) << help;
+}
+
+// Every command's --help: below "options:" no line starts in column 0 (nothing runs back to the margin).
+TEST(Args, EveryCommandsHelpIsIndented) {
+    const auto dir = nm::test::scratchDir();
+    for (const char* command : {"bake", "convert", "generate", "pipeline", "render", "simplify", "unwrap", "view"}) {
+        const auto run = nm::test::runNmkit(std::string(command) + " --help", dir);
+        ASSERT_EQ(run.status, 0) << command;
+        const std::string& text = run.stdoutText;
+        const std::size_t options = text.find("\noptions:\n");
+        ASSERT_NE(options, std::string::npos) << command;
+        std::size_t line = options + 10;
+        while (line < text.size()) {
+            const std::size_t end = text.find('\n', line);
+            const std::string row = text.substr(line, end - line);
+            EXPECT_TRUE(row.rfind("  ", 0) == 0) << "nmkit " << command << " --help: '" << row << "'";
+            line = end == std::string::npos ? text.size() : end + 1;
+        }
+    }
 }

@@ -43,3 +43,25 @@ TEST(Pipeline, HighPolySphereBecomesAGltfAssetWithMaps) {
     for (const char* stage : {"\"simplify\"", "\"unwrap\"", "\"bake\"", "\"export\"", "\"total\""})
         EXPECT_NE(json.find(stage), std::string::npos) << json;
 }
+
+// --threads reaches every stage and changes nothing in the asset: the same bytes on one thread and two.
+TEST(Pipeline, ThreadCountLeavesTheAssetByteForByte) {
+    const auto dir = nm::test::scratchDir();
+    nm::writeMesh(dir / "high.ply", nm::test::uvSphere(96, 48, false));
+    for (const char* threads : {"1", "2"}) {
+        std::filesystem::create_directories(dir / threads);
+        const auto run = nm::test::runNmkit("pipeline " + nm::test::quote(dir / "high.ply") + " -o " +
+                                                nm::test::quote(dir / threads / "ball.gltf") +
+                                                " --triangles 400 --size 128 --occlusion 16 --bent --threads " + threads,
+                                            dir);
+        ASSERT_EQ(run.status, 0) << run.output();
+    }
+    for (const char* file : {"ball.gltf", "ball.bin", "ball_normal.png", "ball_occlusion.png", "ball_bent.png"}) {
+        const std::vector<char> one = nm::test::readBytes(dir / "1" / file);
+        EXPECT_FALSE(one.empty()) << file;
+        EXPECT_EQ(one, nm::test::readBytes(dir / "2" / file)) << file;
+    }
+    const auto bad = nm::test::runNmkit("pipeline " + nm::test::quote(dir / "high.ply") + " -o x.gltf --threads 0", dir);
+    EXPECT_NE(bad.status, 0);
+    EXPECT_NE(bad.output().find("--threads"), std::string::npos) << bad.output();
+}

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <tbb/global_control.h>
 
 #include "bake/baker.h"
 #include "bake/calibrate.h"
@@ -75,6 +76,7 @@ int run(int argc, char** argv) {
     bool bent = false, json = false, trianglesGiven = false, sizeGiven = false, occlusionAuto = false;
     double targetError = 0.0, targetOcclusion = 0.02;
     int calibrationPoints = 4096;
+    int threads = 0;  // 0: all cores
     nm::ArgParser args(argv[0], "Simplify, unwrap, bake normal / occlusion / bent-normal maps and export glTF 2.0.");
     args.positional("HIGH", "high-poly input mesh", &input)
         .option("-o", "ASSET", "output .gltf (with .bin and PNG maps beside it) or .glb (required)",
@@ -105,8 +107,13 @@ int run(int argc, char** argv) {
                     else occlusionRays = nm::parseInt("--occlusion", v, 1, 1 << 20);
                 })
         .flag("--bent", "bake bent normals too (as many rays as --occlusion, else 261 or, with --target-error, chosen)", &bent)
+        .option("--threads", "N", "worker threads for every stage (default: all cores); the asset is the same for any N",
+                [&](const std::string& v) { threads = nm::parseInt("--threads", v, 1, 1024); })
         .flag("--json", "print the stage timings (and the calibration) as JSON on stdout (and no progress)", &json);
     if (!args.parse(argc, argv)) return 0;
+    // Simplify, unwrap and the exporters run on TBB's default arena: cap it; the bake gets settings.threads.
+    std::optional<tbb::global_control> threadLimit;
+    if (threads > 0) threadLimit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
     if (output.empty()) throw nm::Error(std::string(argv[0]) + ": missing -o ASSET (see --help)");
     const std::string ext = nm::lowerExtension(output);
     if (ext != ".gltf" && ext != ".glb")
@@ -126,6 +133,7 @@ int run(int argc, char** argv) {
     settings.occlusionRays = occlusionRays;
     settings.bentRays = bent ? (occlusionRays > 0 ? occlusionRays : 261) : 0;
     settings.dilate = std::max(2, unwrap.padding);
+    settings.threads = threads;
 
     nm::LowPolyCandidates candidates(high, simplify, unwrap);
     std::shared_ptr<const nm::Mesh> lowPtr;
