@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs nmkit's build and test dependencies from Debian 12 packages.
 # Idempotent: does nothing when every package is already present.
-#   install-deps.sh fuzz   also installs clang and its sanitizer/libFuzzer runtime (scripts/fuzz.sh)
+#   install-deps.sh fuzz       also installs clang and its sanitizer/libFuzzer runtime (scripts/fuzz.sh)
+#   install-deps.sh memcheck   also installs valgrind (scripts/memcheck.sh)
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
@@ -12,6 +13,9 @@ packages=(
 )
 if [ "${1:-}" = fuzz ]; then
   packages+=(clang libclang-rt-14-dev)
+fi
+if [ "${1:-}" = memcheck ]; then
+  packages+=(valgrind)
 fi
 missing=()
 for p in "${packages[@]}"; do

@@ -24,6 +24,7 @@ done
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 export NMKIT_EMBREE_CONFIG="isa=$isa"
+export NMKIT_TEST_SCRATCH="$dir/scratch"
 # A 1x1 bake with Embree's verbose report: the kernels really switch (its Config ISA line).
 printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvn 0 0 1\nf 1/1/1 2/2/1 3/3/1\n' >"$dir/tri.obj"
 NMKIT_EMBREE_CONFIG="isa=$isa,verbose=1" "$nmkit" bake "$dir/tri.obj" "$dir/tri.obj" --size 1 -o "$dir/n.png" >"$dir/verbose.log" 2>&1 ||

@@ -1,5 +1,6 @@
 #pragma once
 // Paths to the shared test data and a skip for when it is absent (CI always has it).
+#include <cstdlib>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -12,7 +13,11 @@ inline std::filesystem::path sharedData(const std::string& relative) {
 
 // Where tests write: inside the build folder (NMKIT_BIN_DIR/../test-scratch), so two builds' suites
 // (build/ and build-asan/, or two checkouts on one machine) running at once never share a folder.
-inline std::filesystem::path scratchRoot() { return std::filesystem::path(NMKIT_BIN_DIR).parent_path() / "test-scratch"; }
+// NMKIT_TEST_SCRATCH moves it (tests/isa_run.sh: one folder per ISA, since those runs overlap in time).
+inline std::filesystem::path scratchRoot() {
+    if (const char* root = std::getenv("NMKIT_TEST_SCRATCH"); root && *root) return root;
+    return std::filesystem::path(NMKIT_BIN_DIR).parent_path() / "test-scratch";
+}
 
 // A fresh empty folder for the running test (kept afterwards for inspection).
 std::filesystem::path scratchDir();
