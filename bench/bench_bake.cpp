@@ -95,8 +95,9 @@ BareRays normalRays(const nm::Mesh& low, int size) {
 }
 
 // Closest hits of every ray, in packets of this CPU's native width (the baker's batch call, nothing else).
+// width 0: the native one; 16 on a CPU without AVX-512 is Embree's emulated (split) packet.
 void traceAll(const nm::bake::RayScene& scene, const BareRays& rays, float sign, const std::vector<float>& tfar,
-              std::vector<float>& t, std::vector<std::uint32_t>& prim) {
+              std::vector<float>& t, std::vector<std::uint32_t>& prim, int width = 0) {
     const std::size_t n = rays.origin.size();
     std::vector<nm::bake::RayQuery> queries(n);
     for (std::size_t k = 0; k < n; ++k)
@@ -108,7 +109,7 @@ void traceAll(const nm::bake::RayScene& scene, const BareRays& rays, float sign,
         nm::bake::RayPacketMemory memory;
         for (std::size_t b = r.begin(); b != r.end(); ++b) {
             const std::size_t first = b * kBatch;
-            scene.intersect(queries.data() + first, std::min(kBatch, n - first), answers.data() + first, memory);
+            scene.intersect(queries.data() + first, std::min(kBatch, n - first), answers.data() + first, memory, width);
         }
     });
     t.resize(n);
@@ -119,7 +120,8 @@ void traceAll(const nm::bake::RayScene& scene, const BareRays& rays, float sign,
     }
 }
 
-void bareEmbree(benchmark::State& state, const char* low, const char* high, int size, int occlusionRays, bool packets = false) {
+void bareEmbree(benchmark::State& state, const char* low, const char* high, int size, int occlusionRays, bool packets = false,
+                int width = 0) {
     const Pair& m = meshes(low, high);
     if (!m.ok) {
         state.SkipWithError("shared data not present");
@@ -164,8 +166,9 @@ void bareEmbree(benchmark::State& state, const char* low, const char* high, int 
     double count = 0;
     for (auto _ : state) {
         if (occlusionRays == 0) {
-            traceAll(scene, rays, 1.0f, {}, tf, pf);
-            traceAll(scene, rays, -1.0f, tf, tb, pb);
+            traceAll(scene, rays, 1.0f, {}, tf, pf, width);
+            traceAll(scene, rays, -1.0f, tf, tb, pb, width);
+            state.counters["lanes"] = width ? width : scene.packetWidth();
             count += 2.0 * static_cast<double>(rays.origin.size());
         } else {
             state.PauseTiming();
@@ -190,8 +193,10 @@ void bareEmbree(benchmark::State& state, const char* low, const char* high, int 
                     for (std::size_t f = 0; f < per; f += 16) {
                         for (std::size_t j = 0; j < 16; ++j) {
                             valid[j] = f + j < per ? -1 : 0;
-                            if (!valid[j]) continue;
-                            const RTCRay& q = work[t * per + f + j];
+                            // An empty lane is still a well-formed ray: Embree's fallback for packets
+                            // wider than the CPU's ignores the valid mask (see RayScene::intersect).
+                            static const RTCRay empty{0, 0, 0, 0, 0, 0, 1, 0, -INFINITY, 0, 0, 0};
+                            const RTCRay& q = valid[j] ? work[t * per + f + j] : empty;
                             p.org_x[j] = q.org_x; p.org_y[j] = q.org_y; p.org_z[j] = q.org_z;
                             p.dir_x[j] = q.dir_x; p.dir_y[j] = q.dir_y; p.dir_z[j] = q.dir_z;
                             p.tnear[j] = q.tnear; p.tfar[j] = q.tfar; p.mask[j] = q.mask; p.time[j] = 0; p.flags[j] = 0; p.id[j] = 0;
@@ -221,6 +226,8 @@ BENCHMARK_CAPTURE(bakeCase, bunny_1024_tangent, kBunnyLow, kBunnyHigh, 1024, S::
 BENCHMARK_CAPTURE(bakeCase, bunny_2048_object, kBunnyLow, kBunnyHigh, 2048, S::Object, 1, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(bakeCase, bunny_2048_tangent, kBunnyLow, kBunnyHigh, 2048, S::Tangent, 1, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(bareEmbree, bunny_1024_normal_rays, kBunnyLow, kBunnyHigh, 1024, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
+// The same rays always in 16-lane packets (before 2026-12: Embree splits them where the CPU has no AVX-512).
+BENCHMARK_CAPTURE(bareEmbree, bunny_1024_normal_rays_16_lanes, kBunnyLow, kBunnyHigh, 1024, 0, false, 16)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(bakeCase, bunny_256_object_ao261, kBunnyLow, kBunnyHigh, 256, S::Object, 1, 261)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK_CAPTURE(bareEmbree, bunny_256_ao261_rays, kBunnyLow, kBunnyHigh, 256, 261)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK_CAPTURE(bareEmbree, bunny_256_ao261_rays_packets16, kBunnyLow, kBunnyHigh, 256, 261, true)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
