@@ -69,7 +69,8 @@ public:
         std::uint32_t triangle = 0;
         glm::vec3 barycentrics{0.0f};
     };
-    // The closest hit of one ray in [tnear, tfar]; false on a miss.
+    // The closest hit of one ray in [tnear, tfar]; false on a miss. A ray Embree cannot trace (a coordinate
+    // NaN or beyond 1.8e18, tnear < 0 or > tfar) misses, in batches too.
     bool intersect(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar, Hit* hit) const;
     // Closest hits for `count` rays, traced in packets of `width` lanes (0: packetWidth()). Lanes without a
     // ray hold a ray Embree can read safely: its fallback for packets wider than the CPU's reads them.

@@ -76,6 +76,29 @@ TEST(RayPackets, EveryWidthMatchesSingleRaysWhateverTheEmptyLanesHeld) {
     }
 }
 
+// Origins and directions Embree's kernels refuse (and assert on) are misses, in every width, not aborts.
+TEST(RayPackets, RaysEmbreeCannotTraceMissInsteadOfAborting) {
+    const nm::bake::RayScene scene(nm::test::closedSphere(4, 1.0f, false));
+    const nm::bake::FlushToZeroScope flushToZero;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const std::vector<nm::bake::RayQuery> queries = {
+        {glm::vec3(nan, 0, 0), glm::vec3(0, 0, 1), 5.0f},        {glm::vec3(0), glm::vec3(0, kInf, 0), 5.0f},
+        {glm::vec3(0, 0, 2e18f), glm::vec3(0, 0, -1), kInf},    {glm::vec3(0), glm::vec3(0, 0, 1), 5.0f},  // this one hits
+        {glm::vec3(0), glm::vec3(nan), 5.0f}};
+    for (const int width : {1, 4, 8, 16}) {
+        nm::bake::RayPacketMemory memory;
+        poison(memory);
+        std::vector<nm::bake::RayAnswer> answers(queries.size());
+        scene.intersect(queries.data(), queries.size(), answers.data(), memory, width);
+        for (std::size_t i = 0; i < queries.size(); ++i)
+            EXPECT_EQ(answers[i].t < kInf, i == 3) << "width " << width << ", ray " << i;
+    }
+    nm::bake::RayScene::Hit hit;
+    EXPECT_FALSE(scene.intersect(glm::vec3(0), glm::vec3(0, 0, 1), -1.0f, 5.0f, &hit));  // tnear < 0
+    EXPECT_FALSE(scene.intersect(glm::vec3(0), glm::vec3(0, 0, 1), 6.0f, 5.0f, &hit));   // tnear > tfar
+    EXPECT_TRUE(scene.intersect(glm::vec3(0), glm::vec3(0, 0, 1), 0.0f, 5.0f, &hit));
+}
+
 // The packet width follows the ISA Embree runs: NMKIT_EMBREE_CONFIG's isa= when given, else the CPU's best.
 TEST(RayPackets, NativeWidthFollowsTheIsaEmbreeRuns) {
     const std::string config = nm::bake::embreeDeviceConfig();
