@@ -406,8 +406,9 @@ private:
             orthonormalBasis(normal, t, b);
             const glm::vec3 local = cosineHemisphere(rotate01(points[k].x, shift1), rotate01(points[k].y, shift2));
             const glm::vec3 dir = local.x * t + local.y * b + local.z * normal;
-            RTCRay& r = occlusionRays_[cast++];
             const glm::vec3 o = origin + eps * offsetNormal;
+            if (!embreeCanTrace(o, dir)) continue;
+            RTCRay& r = occlusionRays_[cast++];
             r.org_x = o.x;
             r.org_y = o.y;
             r.org_z = o.z;

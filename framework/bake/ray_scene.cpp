@@ -30,14 +30,6 @@ void onEmbreeError(void* user, RTCError code, const char* message) {
     *last = fmt::format("Embree error {}: {}", static_cast<int>(code), message ? message : "");
 }
 
-// Embree's kernels take only origins and directions inside +-1.844e18 (their FLT_LARGE) and assert it;
-// anything else (NaN, inf from a broken input) is a miss here instead of an abort there.
-bool tracedByEmbree(const glm::vec3& origin, const glm::vec3& direction) {
-    constexpr float kLarge = 1.8e18f;
-    const glm::vec3 o = glm::abs(origin), d = glm::abs(direction);
-    return o.x <= kLarge && o.y <= kLarge && o.z <= kLarge && d.x <= kLarge && d.y <= kLarge && d.z <= kLarge;
-}
-
 static_assert(sizeof(RayPacketMemory) >= sizeof(RTCRayHit16) && alignof(RayPacketMemory) >= alignof(RTCRayHit16));
 
 // rtcIntersect4/8/16 and the matching packet type for a width.
@@ -69,7 +61,7 @@ void intersectPackets(RTCScene scene, const RayQuery* queries, std::size_t count
         const std::size_t n = std::min<std::size_t>(W, count - first);
         for (std::size_t j = 0; j < W; ++j) {
             const bool active = j < n && queries[first + j].tfar >= 0.0f &&
-                                tracedByEmbree(queries[first + j].origin, queries[first + j].direction);
+                                embreeCanTrace(queries[first + j].origin, queries[first + j].direction);
             // An inactive lane is still a well-formed empty ray (tnear 0 > tfar -inf, mask 0): Embree's
             // fallback for packets wider than the CPU's ignores the valid mask and reads every lane.
             static const RayQuery none{glm::vec3(0.0f), glm::vec3(0.0f, 0.0f, 1.0f), -std::numeric_limits<float>::infinity()};
@@ -108,6 +100,12 @@ int nativePacketWidth(RTCDevice device) {
 }
 
 }  // namespace
+
+bool embreeCanTrace(const glm::vec3& origin, const glm::vec3& direction) {
+    constexpr float kLarge = 1.8e18f;  // Embree's FLT_LARGE is 1.844e18
+    const glm::vec3 o = glm::abs(origin), d = glm::abs(direction);
+    return o.x <= kLarge && o.y <= kLarge && o.z <= kLarge && d.x <= kLarge && d.y <= kLarge && d.z <= kLarge;
+}
 
 std::string embreeDeviceConfig() {
     const char* config = std::getenv("NMKIT_EMBREE_CONFIG");
@@ -160,7 +158,7 @@ RayScene::RayScene(const Mesh& mesh) : mesh_(mesh) {
 RayScene::~RayScene() { release(); }
 
 bool RayScene::intersect(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar, Hit* hit) const {
-    if (!tracedByEmbree(origin, direction) || !(tnear >= 0.0f) || !(tnear <= tfar)) return false;
+    if (!embreeCanTrace(origin, direction) || !(tnear >= 0.0f) || !(tnear <= tfar)) return false;
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     RTCRayHit rh{};

@@ -49,6 +49,10 @@ struct alignas(64) RayPacketMemory {
     std::array<std::byte, 1280> bytes;
 };
 
+// Whether Embree's kernels take this ray: origin and direction inside +-1.8e18 and not NaN (they assert
+// it; RayScene's calls treat any other ray as a miss).
+bool embreeCanTrace(const glm::vec3& origin, const glm::vec3& direction);
+
 // Embree's device configuration (rtcNewDevice): NMKIT_EMBREE_CONFIG when set, e.g. "isa=sse4.2" to run
 // the SSE4.2 kernels on an AVX2 CPU or "verbose=2" to print the kernels chosen; else Embree's defaults.
 std::string embreeDeviceConfig();
