@@ -2,12 +2,16 @@
 // loads on first use (see io/image_backend.h). The only file that includes OpenImageIO: it bundles
 // its own copy of fmt, which must not meet ours. Nothing here throws across the module boundary.
 #include <algorithm>
+#include <cerrno>
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <exception>
 #include <string>
 #include <type_traits>
 #include <vector>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/strutil.h>
 
@@ -134,6 +138,21 @@ bool readWithOiio(const char* path, const nm::ImageLimits& limits, nm::Image& im
     return true;
 }
 
+bool writeFile(const char* path, const std::vector<unsigned char>& bytes, std::string& error) {
+    std::FILE* file = std::fopen(path, "wb");
+    if (!file) {
+        error = std::string("cannot open the image for writing: ") + std::strerror(errno);
+        return false;
+    }
+    const bool written = std::fwrite(bytes.data(), 1, bytes.size(), file) == bytes.size() && std::fflush(file) == 0;
+    const int savedErrno = errno;
+    if (std::fclose(file) != 0 || !written) {
+        error = std::string("cannot write the image: ") + std::strerror(written ? errno : savedErrno);
+        return false;
+    }
+    return true;
+}
+
 bool writeWithOiio(const char* path, int width, int height, int channels, nm::PixelFormat format, const void* pixels,
                    std::string& error) {
     auto out = OIIO::ImageOutput::create(path);
@@ -148,6 +167,11 @@ bool writeWithOiio(const char* path, int width, int height, int channels, nm::Pi
     spec.attribute("oiio:UnassociatedAlpha", 1);
     const std::string name = path;
     if (OIIO::Strutil::iends_with(name, ".exr")) spec.attribute("compression", "zip");
+    // OpenImageIO's TGA writer reports success when the disk fills (or RLIMIT_FSIZE ends the file)
+    // half-way, so the file is encoded in memory and written here, each write checked.
+    std::vector<unsigned char> encoded;
+    OIIO::Filesystem::IOVecOutput memory(encoded);
+    const bool inMemory = out->supports("ioproxy") && out->set_ioproxy(&memory);
     if (!out->open(name, spec)) {
         error = "cannot open the image for writing: " + out->geterror();
         return false;
@@ -160,7 +184,7 @@ bool writeWithOiio(const char* path, int width, int height, int channels, nm::Pi
         error = "cannot finish the image: " + out->geterror();
         return false;
     }
-    return true;
+    return !inMemory || writeFile(path, encoded, error);
 }
 
 }  // namespace

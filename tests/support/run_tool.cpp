@@ -40,4 +40,9 @@ std::vector<char> readBytes(const std::filesystem::path& path) {
 
 bool haveXvfb() { return std::system("command -v xvfb-run >/dev/null && command -v xdotool >/dev/null") == 0; }
 
+bool onCi() {
+    const char* ci = std::getenv("CI");
+    return ci && (std::string(ci) == "true" || std::string(ci) == "1");
+}
+
 }  // namespace nm::test

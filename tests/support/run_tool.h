@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
+
 namespace nm::test {
 
 struct CliResult {
@@ -29,4 +31,17 @@ std::vector<char> readBytes(const std::filesystem::path& path);
 // Whether the window tests can run: xvfb-run and xdotool are installed.
 bool haveXvfb();
 
+// Whether this is a CI run (CI=true or CI=1): there a missing tool is a failure, not a skip.
+bool onCi();
+
 }  // namespace nm::test
+
+// Skips the window test when xvfb-run or xdotool is missing, except on CI, where that fails it
+// (a CI machine without them would otherwise pass every window test by skipping it).
+#define NMKIT_REQUIRE_XVFB()                                                                          \
+    do {                                                                                              \
+        if (!::nm::test::haveXvfb()) {                                                                \
+            if (::nm::test::onCi()) FAIL() << "xvfb-run or xdotool not installed, and CI is set";     \
+            GTEST_SKIP() << "xvfb-run or xdotool not installed";                                      \
+        }                                                                                             \
+    } while (0)

@@ -58,21 +58,42 @@ TEST(NormalMapper, AddedBumpMatchesAtiOutput) {
 }
 
 TEST(NormalMapper, OcclusionGoesIntoAlphaAndWorldSpaceIsFlatUp) {
-    NMKIT_REQUIRE_SHARED("ati/AddedBumpL.nmf");
+    NMKIT_REQUIRE_SHARED("ati/AddedBumpH.nmf");
     const auto dir = nm::test::scratchDir();
-    const auto out = dir / "ao.tga";
     // The low-res plane onto itself: every normal is +Y in world space and nothing occludes.
-    const std::string args = "-wrq " + ati("AddedBumpL.nmf") + " " + ati("AddedBumpL.nmf") + " 64 64 " + out.string();
-    const auto run = runNormalMapper(args, dir);
+    const auto flat = dir / "flat.tga";
+    const auto self = runNormalMapper("-wrq " + ati("AddedBumpL.nmf") + " " + ati("AddedBumpL.nmf") + " 64 64 " + flat.string(), dir);
+    ASSERT_EQ(self.status, 0) << self.output();
+    const nm::Image plane = nm::readImage(flat);
+    ASSERT_EQ(plane.channels, 4);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) {
+            ASSERT_NEAR(plane.at(x, y)[1], 1.0f, 1e-6f) << x << "," << y;
+            ASSERT_EQ(plane.at(x, y)[3], 1.0f) << x << "," << y;
+        }
+    // Onto the bumpy high-res plane: a bump's flanks see less sky than the flat ground around it.
+    const auto bumps = dir / "bumps.tga";
+    const auto run = runNormalMapper("-wrq " + ati("AddedBumpL.nmf") + " " + ati("AddedBumpH.nmf") + " 64 64 " + bumps.string(), dir);
     ASSERT_EQ(run.status, 0) << run.output();
-    const nm::Image image = nm::readImage(out);
+    const nm::Image image = nm::readImage(bumps);
     ASSERT_EQ(image.channels, 4);
+    double flankAlpha = 0, groundAlpha = 0;
+    int flanks = 0, ground = 0;
+    float minAlpha = 1;
     for (int y = 0; y < 64; ++y)
         for (int x = 0; x < 64; ++x) {
             const float* p = image.at(x, y);
-            EXPECT_NEAR(p[1], 1.0f, 1e-6f);
-            EXPECT_EQ(p[3], 1.0f);
+            const float up = p[1] * 2 - 1;  // world-space normal's y
+            minAlpha = std::min(minAlpha, p[3]);
+            if (up < 0.95f) flankAlpha += p[3], ++flanks;
+            else if (up > 0.999f) groundAlpha += p[3], ++ground;
         }
+    ASSERT_GT(flanks, 0);
+    ASSERT_GT(ground, 0);
+    std::printf("  AddedBump occlusion: min %.3f, %d flank texels %.3f, %d ground texels %.3f\n", minAlpha, flanks,
+                flankAlpha / flanks, ground, groundAlpha / ground);
+    EXPECT_LT(minAlpha, 0.8f);
+    EXPECT_LT(flankAlpha / flanks, groundAlpha / ground - 0.05);
 }
 
 TEST(NormalMapper, MipChainsGoDownToOnePixel) {

@@ -280,7 +280,45 @@ TEST(BakeCli, WritesEveryMapKind) {
     const auto run = runBake(args, dir);
     ASSERT_EQ(run.status, 0) << run.output();
     EXPECT_NE(run.output().find("\"misses\": 0"), std::string::npos) << run.output();
-    for (const char* f : {"n.png", "ao.png", "bent.png", "disp.exr"}) EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+    // --16bit: each PNG's IHDR says 16 bits per sample (the byte after width and height).
+    for (const char* f : {"n.png", "ao.png", "bent.png"}) {
+        const std::vector<char> bytes = nm::test::readBytes(dir / f);
+        ASSERT_GT(bytes.size(), 24u) << f;
+        EXPECT_EQ(bytes[24], 16) << f;
+    }
+    const nm::Image normals = nm::readImage(dir / "n.png"), occlusion = nm::readImage(dir / "ao.png"),
+                    bent = nm::readImage(dir / "bent.png"), displacement = nm::readImage(dir / "disp.exr");
+    for (const nm::Image* map : {&normals, &occlusion, &bent, &displacement}) {
+        ASSERT_EQ(map->width, 32);
+        ASSERT_EQ(map->height, 32);
+    }
+    // The low plane's uv is its position, so each texel's truth is the sine field at its centre.
+    const nm::test::SineField field;
+    auto vectorAt = [](const nm::Image& map, int x, int y) {
+        const float* t = map.at(x, y);
+        return glm::vec3(t[0], t[1], t[2]) * 2.0f - 1.0f;
+    };
+    double worstNormal = 0, worstBentLength = 0, worstDisplacement = 0, occlusionSum = 0;
+    float minOcclusion = 1, maxOcclusion = 0;
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 32; ++x) {
+            const float u = (x + 0.5f) / 32, v = 1 - (y + 0.5f) / 32;
+            worstNormal = std::max(worstNormal, nm::test::angleDegrees(vectorAt(normals, x, y), field.normal(u, v)));
+            worstBentLength = std::max(worstBentLength, std::abs(double(glm::length(vectorAt(bent, x, y))) - 1.0));
+            worstDisplacement = std::max(worstDisplacement, std::abs(double(*displacement.at(x, y)) - field.height(u, v)));
+            const float o = *occlusion.at(x, y);
+            minOcclusion = std::min(minOcclusion, o);
+            maxOcclusion = std::max(maxOcclusion, o);
+            occlusionSum += o;
+        }
+    std::printf("  normals worst %.3f deg, bent length off by %.2g, displacement off by %.2g, occlusion %.3f..%.3f mean %.3f\n",
+                worstNormal, worstBentLength, worstDisplacement, minOcclusion, maxOcclusion, occlusionSum / (32 * 32));
+    EXPECT_LT(worstNormal, 2.0);         // the 64^2 grid of the field, linearly interpolated
+    EXPECT_LT(worstBentLength, 1e-3);    // unit vectors, 16-bit rounding aside
+    EXPECT_LT(worstDisplacement, 2e-3);  // of a field 0.04 high: the grid's chords and 5 samples' average
+    EXPECT_GE(minOcclusion, 0.0f);
+    EXPECT_LE(maxOcclusion, 1.0f);
+    EXPECT_LT(minOcclusion, 0.95f) << "the valleys see the ridges";
 }
 
 // On a flat plane both frame conventions are the same frame, so both modes bake the same bytes.

@@ -50,11 +50,12 @@ TEST(Convert, ObjToObjIsExact) {
     NMKIT_REQUIRE_SHARED("models/bunny-low-4800.obj");
     const auto source = nm::test::sharedData("models/bunny-low-4800.obj");
     const auto dir = nm::test::scratchDir();
-    // Plain: the same mesh comes back bit for bit.
+    // Plain: the same mesh comes back bit for bit, vertex for vertex (the OBJ writer's round trip on real data).
     const auto plain = runNmkit(fmt::format("convert {} {} --no-tangents", quote(source), quote(dir / "plain.obj")), dir);
     ASSERT_EQ(plain.status, 0) << plain.output();
     const nm::Mesh original = nm::readObj(source), copy = nm::readObj(dir / "plain.obj");
     EXPECT_FALSE(copy.hasTangentFrames());
+    EXPECT_EQ(copy.vertexCount(), original.vertexCount());
     EXPECT_EQ(copy.indices, original.indices);
     EXPECT_EQ(cornerBits(copy), cornerBits(original));
 

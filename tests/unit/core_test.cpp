@@ -77,29 +77,6 @@ TEST(AtomicFile, SuccessfulWriteReplacesTarget) {
     EXPECT_EQ(text, "new");
 }
 
-TEST(Image, RoundTripsExactlyPerFormat) {
-    auto dir = nm::test::scratchDir();
-    nm::Image image(5, 3, 4);
-    for (std::size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = float(i % 17) / 16.0f;
-    image.at(4, 2)[3] = 0.0f;  // zero alpha must not zero the colour (unassociated alpha)
-    image.at(4, 2)[0] = 1.0f;
-    for (auto [name, format] : {std::pair{"a.png", nm::PixelFormat::UInt8}, {"b.png", nm::PixelFormat::UInt16},
-                                {"c.tga", nm::PixelFormat::UInt8}, {"d.exr", nm::PixelFormat::Float32}}) {
-        nm::writeImage(dir / name, image, format);
-        nm::Image back = nm::readImage(dir / name);
-        ASSERT_EQ(back.width, 5);
-        ASSERT_EQ(back.height, 3);
-        ASSERT_EQ(back.channels, 4);
-        for (std::size_t i = 0; i < image.pixels.size(); ++i) {
-            if (format == nm::PixelFormat::Float32)
-                ASSERT_EQ(back.pixels[i], image.pixels[i]) << name << " value " << i;
-            else  // the stored integers must come back exactly
-                ASSERT_EQ(nm::quantize(back.pixels[i], format), nm::quantize(image.pixels[i], format))
-                    << name << " value " << i;
-        }
-    }
-}
-
 TEST(Image, QuantizeRoundsToNearestAndClamps) {
     EXPECT_EQ(nm::quantize(0.5f, nm::PixelFormat::UInt8), 128u);
     EXPECT_EQ(nm::quantize(127.4f / 255.0f, nm::PixelFormat::UInt8), 127u);

@@ -569,13 +569,29 @@ TEST(RenderCliEffects, EnvironmentImageLightsTheBentNormalEffect) {
 
 TEST(RenderCliEffects, RendersTheBuiltInSceneWithTheMapsTheEffectNeeds) {
     // Each CLI run builds the procedural maps (~1 s under load): two effects stand for the rest,
-    // which the in-process goldens cover.
+    // which the in-process goldens cover. Each must be what the renderer draws in process with the
+    // maps the CLI lends the effect, its camera and --detail-tiles (the same llvmpipe: no slack).
     auto dir = nm::test::scratchDir();
-    for (const char* effect : {"tangent-space", "detail"}) {
+    auto small = nm::gl::createOffscreenContext(64, 48, 4);  // nmkit render's default 4 samples
+    const std::vector<std::pair<std::string, nm::render::Scene>> cases{
+        {"tangent-space", ringWith({"tangent-normal-map"})}, {"detail", ringWith({"tangent-normal-map", "detail-map"})}};
+    for (const auto& [effect, scene] : cases) {
         const auto out = dir / fmt::format("{}.png", effect);
         const CliResult r = runNmkit(fmt::format("render --effect {} --detail-tiles 4 --size 64x48 -o '{}'", effect, out.string()), dir);
-        EXPECT_EQ(r.status, 0) << effect << "\n" << r.stderrText;
-        EXPECT_TRUE(std::filesystem::exists(out)) << effect;
+        ASSERT_EQ(r.status, 0) << effect << "\n" << r.stderrText;
+        nm::render::Renderer renderer(*small);
+        renderer.setMesh(scene.mesh);
+        nm::render::bindMaterial(renderer, scene);
+        renderer.setEffectForMaterial(effect);
+        if (renderer.features().count("DETAIL_MAP")) renderer.setParameter("uDetailTiles", {4.0f});
+        const auto camera = nm::render::Camera::fit(scene.mesh, 64.0f / 48.0f, scene.defaultYawDeg, scene.defaultPitchDeg);
+        const nm::Image rgba = renderer.renderImage(camera, nm::render::Lighting{});
+        nm::Image expected(rgba.width, rgba.height, 3);
+        for (std::size_t i = 0; i < expected.pixels.size() / 3; ++i)
+            for (int c = 0; c < 3; ++c) expected.pixels[i * 3 + c] = rgba.pixels[i * 4 + c];
+        const auto d = nm::test::compareImages(nm::readImage(out), expected, {0, 0.0, 0.0});
+        EXPECT_TRUE(d.sameShape) << effect;
+        EXPECT_EQ(d.maxChannelDiff, 0) << effect << ": " << d.summary();
     }
 }
 

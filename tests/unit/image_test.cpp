@@ -3,11 +3,15 @@
 // OpenImageIO gives, PNGs libpng rejects must fail naming the file, and libpng's PNGs must decode as
 // those OpenImageIO's writer wrote.
 #include <png.h>
+#include <sys/resource.h>
 
+#include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <iterator>
 #include <limits>
 #include <string>
@@ -218,51 +222,95 @@ TEST(Image, PngWritesKeepTheirSizeComparableToOpenImageIOs) {
     }
 }
 
-TEST(Image, AFailedPngWriteLeavesNoFileAndNamesIt) {
+// Names the file, leaves nothing behind. Refusals by folder permission would prove nothing as root
+// (CI runs as root, and root writes anywhere), so the failures here bind every user: a path under a
+// regular file, a missing folder, and a write that runs out of room half-way (RLIMIT_FSIZE).
+TEST(Image, AFailedWriteLeavesNoFileAndNamesIt) {
     const auto dir = nm::test::scratchDir();
-    const auto locked = dir / "locked";
-    std::filesystem::create_directory(locked);
-    std::filesystem::permissions(locked, std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
-    const auto target = locked / "out.png";
     const nm::Image image(4, 4, 3, 0.5f);
-    bool refused = false;
-    try {
-        nm::writeImage(target, image);
-    } catch (const nm::Error& e) {
-        refused = true;
-        EXPECT_NE(std::string(e.what()).find(target.string()), std::string::npos) << e.what();
-    }
-    std::filesystem::permissions(locked, std::filesystem::perms::owner_all);
-    // Root writes anywhere: then the file must simply be there and whole.
-    if (refused) {
-        EXPECT_TRUE(std::filesystem::is_empty(locked));
-    } else {
-        expectIdentical(nm::readImage(target), nm::readImageWithOpenImageIO(target), "written as root");
-        std::filesystem::remove(target);
-    }
-    // A "folder" that is a file, and a folder that does not exist, fail the same way for any user.
+    auto refusal = [](const std::filesystem::path& target, const nm::Image& what, nm::PixelFormat format) {
+        try {
+            nm::writeImage(target, what, format);
+        } catch (const nm::Error& e) {
+            return std::string(e.what());
+        }
+        return std::string("written");
+    };
     const auto notAFolder = dir / "plain-file";
-    nm::writeImage(notAFolder.string() + ".png", image);
-    std::filesystem::rename(notAFolder.string() + ".png", notAFolder);
-    try {
-        nm::writeImage(notAFolder / "out.png", image);
-        ADD_FAILURE() << "a write under a plain file succeeded";
-    } catch (const nm::Error& e) {
-        EXPECT_NE(std::string(e.what()).find((notAFolder / "out.png").string()), std::string::npos) << e.what();
+    std::ofstream(notAFolder) << "not a folder";
+    const auto plainBytes = nm::test::readBytes(notAFolder);
+    for (const auto& [name, format] : {std::pair{"out.png", nm::PixelFormat::UInt8}, {"out16.png", nm::PixelFormat::UInt16},
+                                       {"out.tga", nm::PixelFormat::UInt8}}) {
+        const auto target = notAFolder / name;
+        EXPECT_NE(refusal(target, image, format).find(target.string() + ": "), std::string::npos) << name;
     }
-    EXPECT_TRUE(std::filesystem::is_regular_file(notAFolder));
+    EXPECT_EQ(nm::test::readBytes(notAFolder), plainBytes) << "the file in the way is untouched";
     const auto missing = dir / "no-such-folder" / "out.png";
-    EXPECT_THROW(nm::writeImage(missing, image, nm::PixelFormat::UInt16), nm::Error);
+    EXPECT_NE(refusal(missing, image, nm::PixelFormat::UInt16).find(missing.string()), std::string::npos);
     EXPECT_FALSE(std::filesystem::exists(missing.parent_path()));
+    // Out of room: the temporary file is begun and must be removed. A noisy image so the PNG is far
+    // over the limit; a small one so its bytes fail only when the stdio buffer is flushed at the end.
+    auto noisy = [](int width, int height) {
+        nm::Image image(width, height, 3);
+        for (std::size_t i = 0; i < image.pixels.size(); ++i) {
+            std::uint32_t h = static_cast<std::uint32_t>(i) * 2654435761u;
+            h = (h ^ (h >> 15)) * 2246822519u;
+            image.pixels[i] = static_cast<float>((h ^ (h >> 13)) & 255u) / 255.0f;
+        }
+        return image;
+    };
+    const nm::Image noise = noisy(128, 128), small = noisy(24, 24);  // PNGs of ~49 and ~1.8 kB
+    const std::vector<std::pair<std::string, const nm::Image*>> tooBig{{"big.png", &noise}, {"small.png", &small}, {"big.tga", &noise}};
+    rlimit saved{};
+    ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &saved), 0);
+    rlimit tight = saved;
+    tight.rlim_cur = 1000;
+    const auto savedSignal = std::signal(SIGXFSZ, SIG_IGN);  // a failed write(), not a killed process
+    const bool limited = setrlimit(RLIMIT_FSIZE, &tight) == 0;
+    std::vector<std::string> messages;
+    for (const auto& [name, what] : tooBig)
+        if (limited) messages.push_back(refusal(dir / name, *what, nm::PixelFormat::UInt8));
+    setrlimit(RLIMIT_FSIZE, &saved);
+    std::signal(SIGXFSZ, savedSignal);
+    ASSERT_TRUE(limited) << "setrlimit(RLIMIT_FSIZE)";
+    for (std::size_t i = 0; i < tooBig.size(); ++i)
+        EXPECT_EQ(messages[i].rfind((dir / tooBig[i].first).string() + ": ", 0), 0u) << tooBig[i].first << ": " << messages[i];
     // A failing write over an existing file leaves the old file as it was.
     const auto existing = dir / "existing.png";
     nm::writeImage(existing, image);
     const auto before = nm::test::readBytes(existing);
     EXPECT_THROW(nm::writeImage(existing, nm::Image(0, 0, 3)), nm::Error);
     EXPECT_EQ(nm::test::readBytes(existing), before);
-    std::size_t entries = 0;
-    for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(dir)) ++entries;
-    EXPECT_EQ(entries, 3u) << "only 'locked', plain-file and existing.png: no temporary file is left";
+    std::vector<std::string> left;
+    for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) left.push_back(entry.path().filename());
+    std::sort(left.begin(), left.end());
+    EXPECT_EQ(left, (std::vector<std::string>{"existing.png", "plain-file"})) << "no output and no temporary file is left";
+}
+
+// TGA (8-bit) and EXR (float) go through OpenImageIO; they keep every value too, and a zero alpha
+// keeps its pixel's colour (alpha is unassociated). PNG's values are checked above.
+TEST(Image, TgaAndExrRoundTripTheirValues) {
+    const auto dir = nm::test::scratchDir();
+    nm::Image image(5, 3, 4);
+    for (std::size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = float(i % 17) / 16.0f;
+    image.at(4, 2)[3] = 0.0f;
+    image.at(4, 2)[0] = 1.0f;
+    image.at(1, 1)[1] = -0.375f;  // EXR keeps what 8 bits cannot
+    image.at(2, 1)[2] = 3.5f;
+    for (auto [name, format] : {std::pair{"a.tga", nm::PixelFormat::UInt8}, {"b.exr", nm::PixelFormat::Float32}}) {
+        nm::writeImage(dir / name, image, format);
+        const nm::Image back = nm::readImage(dir / name);
+        ASSERT_EQ(back.width, 5) << name;
+        ASSERT_EQ(back.height, 3) << name;
+        ASSERT_EQ(back.channels, 4) << name;
+        for (std::size_t i = 0; i < image.pixels.size(); ++i) {
+            if (format == nm::PixelFormat::Float32)
+                ASSERT_EQ(back.pixels[i], image.pixels[i]) << name << " value " << i;
+            else  // the stored integers come back exactly
+                ASSERT_EQ(nm::quantize(back.pixels[i], format), nm::quantize(image.pixels[i], format)) << name << " value " << i;
+        }
+        EXPECT_EQ(back.at(4, 2)[0], 1.0f) << name << ": the colour under a zero alpha";
+    }
 }
 
 // PNG outputs are libpng's alone: `nmkit render -o x.png` never loads the OpenImageIO module, while

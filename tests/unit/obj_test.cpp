@@ -375,14 +375,6 @@ TEST(ObjWrite, RefusesAnInvalidMeshAndLeavesNoFile) {
     EXPECT_TRUE(std::filesystem::is_empty(dir));
 }
 
-TEST(ObjWrite, SharedModelRoundTripIsExact) {
-    NMKIT_REQUIRE_SHARED("models/bunny-low-4800.obj");
-    nm::Mesh original = nm::readObj(nm::test::sharedData("models/bunny-low-4800.obj"));
-    auto path = nm::test::scratchDir() / "bunny.obj";
-    nm::writeObj(path, original);
-    expectSameBits(nm::readObj(path), original);
-}
-
 TEST(ObjWrite, VerticesAreWrittenInFirstUseOrderSoRewritesAreByteIdentical) {
     nm::Mesh m;
     m.positions = {{9, 9, 9}, {0, 1, 0}, {1, 0, 0}, {0, 0, 0}};  // vertex 0 unused, the rest reversed

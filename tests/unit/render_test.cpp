@@ -274,12 +274,13 @@ TEST(Renderer, ParametersAndVariantsReachTheShaders) {
         }
     EXPECT_GT(maxRed, 0.8f);
     EXPECT_EQ(maxOther, 0.0f);
-    // With specular, highlights add white.
+    // With specular, highlights add white: green and blue, which the red diffuse never lights.
     renderer.setEffect("gouraud");
     image = renderer.renderImage(camera, lighting);
     maxOther = 0;
-    for (float v : image.pixels) maxOther = std::max(maxOther, v);
-    EXPECT_GT(maxOther, 0.0f);
+    for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x) maxOther = std::max({maxOther, image.at(x, y)[1], image.at(x, y)[2]});
+    EXPECT_GT(maxOther, 0.2f);  // 0.28 at the brightest highlight
     renderer.setParameter("uNoSuchThing", {1});
     EXPECT_NE(errorOf([&] { renderer.checkInputs(); }).find("has no parameter 'uNoSuchThing'"), std::string::npos);
 }
@@ -288,10 +289,13 @@ TEST(Effect, ObjectSpaceReadsOnlyPositionAndUv) {
     auto effect = nm::render::loadEffect(nm::render::defaultEffectsDir(), "object-space");
     const auto attributes = effect.attributesFor(effect.resolveFeatures());
     EXPECT_EQ(attributes, (std::vector<nm::render::Attribute>{nm::render::Attribute::Position, nm::render::Attribute::Uv}));
-    // So a mesh without normals renders with it.
+    // So a mesh without normals renders with it, to the same image as with them.
     nm::render::Scene scene = ringScene();
     scene.mesh.normals.clear();
-    EXPECT_NO_THROW(renderScene(scene, "object-space"));
+    const auto d = nm::test::compareImages(renderScene(scene, "object-space"), renderScene(ringScene(), "object-space"),
+                                           {0, 0.0, 0.0});
+    EXPECT_TRUE(d.sameShape);
+    EXPECT_EQ(d.maxChannelDiff, 0) << d.summary();
 }
 
 TEST(Effect, BadEffectFilesNameFileAndLine) {
@@ -440,60 +444,25 @@ TEST(RenderCli, RendersTheDefaultScene) {
     nm::Image image = nm::readImage(out);
     EXPECT_EQ(image.width, 64);
     EXPECT_EQ(image.height, 48);
-    EXPECT_GT(coverage(image, nm::render::Lighting{}.background), 0.2);
-}
-
-// The window path: same loader, same renderer, driven through Xvfb and xdotool.
-using nm::test::haveXvfb;
-
-TEST(RenderWindow, FirstFrameMatchesTheOffscreenRender) {
-    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
-    auto dir = nm::test::scratchDir();
-    const auto shot = dir / "window.png";
-    const auto run = nm::test::runCommand(
-        fmt::format("timeout 60 xvfb-run -a -s '-screen 0 640x480x24' '{}/nmkit' view --size {}x{} --samples 1 "
-                    "--no-overlay --frames 1 --screenshot {}",
-                    NMKIT_BIN_DIR, kWidth, kHeight, nm::test::quote(shot)),
-        dir);
-    ASSERT_EQ(run.status, 0) << run.output();
-    const nm::Image window = nm::readImage(shot);
-    // The viewer frames the bounding sphere (orbit-safe), so render the offscreen twin the same way.
-    // Without multisampling: Xvfb may offer no multisampled visual.
-    const nm::render::Scene& scene = ringScene();
-    auto context = nm::gl::createOffscreenContext(kWidth, kHeight, 1);
+    // The ring covers what it covers in the in-process render the goldens check (0.357 of 256x192);
+    // at 64x48 a pixel the edge crosses counts as ring, which adds 0.017: allow 0.03.
+    const glm::vec3 background = nm::render::Lighting{}.background;
+    EXPECT_NEAR(coverage(image, background), coverage(renderScene(ringScene(), "object-space"), background), 0.03);
+    // And it is the very image the renderer draws in process at that size, with nmkit render's 4 samples.
+    auto context = nm::gl::createOffscreenContext(64, 48, 4);
     nm::render::Renderer renderer(*context);
+    const nm::render::Scene& scene = ringScene();
     renderer.setMesh(scene.mesh);
     renderer.setTexture("normal-map", *scene.normalMap);
     renderer.setEffect("object-space");
-    const auto camera = nm::render::Camera::framing(scene.mesh, float(kWidth) / kHeight, scene.defaultYawDeg,
-                                                    scene.defaultPitchDeg);
-    nm::Image offscreen = renderer.renderImage(camera, nm::render::Lighting{});
-    nm::Image rgb(offscreen.width, offscreen.height, 3);
+    const nm::Image rgba = renderer.renderImage(
+        nm::render::Camera::fit(scene.mesh, 64.0f / 48.0f, scene.defaultYawDeg, scene.defaultPitchDeg), nm::render::Lighting{});
+    nm::Image rgb(rgba.width, rgba.height, 3);
     for (std::size_t i = 0; i < rgb.pixels.size() / 3; ++i)
-        for (int c = 0; c < 3; ++c) rgb.pixels[i * 3 + c] = offscreen.pixels[i * 4 + c];
-    // Both are llvmpipe; STACK.md measured OSMesa and GLX bit-identical. Allow 1 level of rounding.
-    const auto d = nm::test::compareImages(window, rgb, {1, 0.0, 0.01});
-    EXPECT_TRUE(d.sameShape) << window.width << "x" << window.height;
-    EXPECT_LE(d.maxChannelDiff, 1) << d.summary();
-}
-
-TEST(RenderWindow, KeysSwitchEffectsAndQuit) {
-    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
-    auto dir = nm::test::scratchDir();
-    const auto run = nm::test::runCommand(
-        fmt::format("timeout 60 xvfb-run -a -s '-screen 0 640x480x24' bash '{}/view_keys.sh' '{}/nmkit'", NMKIT_TESTS_DIR,
-                    NMKIT_BIN_DIR),
-        dir);
-    const std::string text = run.output();
-    ASSERT_EQ(run.status, 0) << text;
-    EXPECT_NE(text.find("first frame"), std::string::npos) << text;
-    const auto one = text.find("key 1: effect gouraud"), two = text.find("key 2: effect object-space"),
-               quit = text.find("key q: quit");
-    ASSERT_NE(one, std::string::npos) << text;
-    ASSERT_NE(two, std::string::npos) << text;
-    ASSERT_NE(quit, std::string::npos) << text;
-    EXPECT_LT(one, two);
-    EXPECT_LT(two, quit);
+        for (int c = 0; c < 3; ++c) rgb.pixels[i * 3 + c] = rgba.pixels[i * 4 + c];
+    const auto d = nm::test::compareImages(image, rgb, {0, 0.0, 0.0});
+    EXPECT_TRUE(d.sameShape);
+    EXPECT_EQ(d.maxChannelDiff, 0) << d.summary();
 }
 
 // ATI's sample data follows the core uv convention: CarNormalsWS.tga read top row first, sampled

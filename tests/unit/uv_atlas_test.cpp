@@ -1,10 +1,14 @@
+// The uv atlas: its guarantees checked independently of the packer, charting once and packing at
+// several sizes, distortion measures, and `nmkit unwrap`.
 #include <cmath>
 #include <cstring>
+#include <set>
 #include <string>
 
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/union_find.h"
 #include "geometry/uv_atlas.h"
 #include "io/mesh_io.h"
 #include "support/procedural.h"
@@ -166,15 +170,6 @@ TEST(UvAtlas, GuaranteesHoldOnCurvedClosedAndOpenMeshes) {
     expectValidAtlas(nm::test::uvSphere(24, 12, true), wide, "seam-split sphere");
 }
 
-TEST(UvAtlas, GuaranteesHoldOnTheSimplifiedBunny) {
-    NMKIT_REQUIRE_SHARED("models/bunny-low-4800.obj");
-    nm::Mesh bunny = nm::readMesh(nm::test::sharedData("models/bunny-low-4800.obj"));
-    nm::UnwrapOptions options;
-    options.size = 512;
-    options.padding = 2;
-    expectValidAtlas(bunny, options, "bunny");
-}
-
 TEST(UvAtlas, MeasureAtlasOnAKnownLayout) {
     // A unit square mapped onto the whole uv square: full coverage, no distortion.
     nm::Mesh m;
@@ -204,16 +199,46 @@ TEST(UvAtlas, RejectsBadOptions) {
     EXPECT_THROW(nm::unwrap(nm::test::cube(2), options), nm::Error);
 }
 
-TEST(UvAtlas, CommandWritesAMeshWithUvs) {
+TEST(UvAtlas, CommandWritesAnAtlasAtTheSizeAndPaddingItWasGiven) {
     auto dir = nm::test::scratchDir();
-    nm::writeMesh(dir / "sphere.ply", nm::test::uvSphere(24, 12, false));
+    const nm::Mesh sphere = nm::test::uvSphere(24, 12, false);
+    nm::writeMesh(dir / "sphere.ply", sphere);
     const auto run = nm::test::runNmkit("unwrap " + nm::test::quote(dir / "sphere.ply") + " -o " +
                                             nm::test::quote(dir / "sphere.obj") + " --size 128 --padding 2",
                                         dir);
     ASSERT_EQ(run.status, 0) << run.output();
-    nm::Mesh out = nm::readMesh(dir / "sphere.obj");
-    EXPECT_TRUE(out.hasUvs());
-    EXPECT_EQ(out.triangleCount(), 24u * 12u * 2u - 2u * 24u);
+    const nm::Mesh out = nm::readMesh(dir / "sphere.obj");
+    ASSERT_TRUE(out.hasUvs());
+    ASSERT_EQ(out.triangleCount(), 24u * 12u * 2u - 2u * 24u);  // the poles' degenerate triangles dropped
+    // Charts from the file alone: triangles sharing a vertex (the same position and uv) are one chart.
+    nm::UnionFind charts(out.triangleCount());
+    std::vector<std::int64_t> firstTriangleAt(out.vertexCount(), -1);
+    for (std::size_t i = 0; i < out.indices.size(); ++i) {
+        std::int64_t& first = firstTriangleAt[out.indices[i]];
+        if (first < 0) first = static_cast<std::int64_t>(i / 3);
+        else charts.join(static_cast<std::uint32_t>(first), static_cast<std::uint32_t>(i / 3));
+    }
+    std::vector<std::uint32_t> chartOf(out.triangleCount());
+    for (std::size_t t = 0; t < chartOf.size(); ++t) chartOf[t] = charts.find(static_cast<std::uint32_t>(t));
+    // Every chart inside the 128^2 map, no overlaps, and 2 texels between charts at that size.
+    const AtlasCheck c = checkAtlas(out, chartOf, 128, 2);
+    EXPECT_EQ(c.outOfRange, 0u);
+    EXPECT_EQ(c.flipped, 0u);
+    EXPECT_EQ(c.zeroArea, 0u);
+    EXPECT_EQ(c.overlappingTexels, 0u) << c.firstOverlap;
+    EXPECT_EQ(c.sharedTexels, 0u);
+    EXPECT_EQ(c.gutterTexels, 0u);
+    EXPECT_GT(std::set<std::uint32_t>(chartOf.begin(), chartOf.end()).size(), 1u) << "a sphere needs a seam";
+    // And the very layout nm::unwrap makes with those options, corner for corner.
+    nm::UnwrapOptions options;
+    options.size = 128;
+    options.padding = 2;
+    const nm::Mesh expected = nm::unwrap(sphere, options).mesh;
+    ASSERT_EQ(expected.triangleCount(), out.triangleCount());
+    for (std::size_t i = 0; i < out.indices.size(); ++i) {
+        ASSERT_EQ(out.uvs[out.indices[i]], expected.uvs[expected.indices[i]]) << "corner " << i;
+        ASSERT_EQ(out.positions[out.indices[i]], expected.positions[expected.indices[i]]) << "corner " << i;
+    }
 }
 
 TEST(UvAtlas, ChartOnceThenPackEqualsUnwrapAtEverySize) {

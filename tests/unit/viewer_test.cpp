@@ -1,7 +1,7 @@
 // framework/app: the bitmap font, key names, overlay line sets, the viewer offscreen (scripted keys,
 // split screen, map view, equality with the renderer) and in a window under Xvfb (xdotool keys,
-// screenshots against `nmkit render`, quitting), and every demo headless (tests/demo_smoke.sh
-// runs each demo in a window).
+// screenshots against `nmkit render`, quitting). Every demo runs headless and in a window in
+// tests/demo_smoke.sh, one ctest entry per demo.
 #include <regex>
 #include <set>
 
@@ -27,7 +27,6 @@ using nm::app::BitmapFont;
 
 constexpr int kWidth = 160, kHeight = 120;
 
-using nm::test::haveXvfb;
 using nm::test::readText;
 
 nm::Image rgbOf(const nm::Image& rgba) {
@@ -253,8 +252,67 @@ TEST(ViewerOffscreen, OverlayWireframeNormalsHelpAndMapViewEachChangeTheImage) {
     nm::app::ViewerOptions o;
     o.noOverlay = true;
     const nm::Image plain = viewOffscreen("", o);
-    for (const std::string keys : {"o", "w", "n", "h", "f1", "b", "a", "left", "t"})
-        EXPECT_GT(differingPixels(viewOffscreen(keys, o), plain), 50) << "keys " << keys;
+    const int frame = kWidth * kHeight, ring = static_cast<int>(std::lround(coverage(plain) * frame)), background = frame - ring;
+    // Where the viewer's start camera puts the front-facing vertices, and how long the front-facing
+    // triangles' edges are on screen (a line covers about its longer axis in pixels).
+    const nm::app::SceneData& scene = defaultScene();
+    const float aspect = float(kWidth) / kHeight;
+    const auto camera = nm::render::Camera::framing(scene.mesh, aspect, scene.yawDeg, scene.pitchDeg);
+    const glm::mat4 viewProjection = camera.projection(aspect) * camera.view();
+    const glm::vec3 eye(glm::inverse(camera.view())[3]);
+    auto pixelOf = [&](const glm::vec3& p) {
+        const glm::vec4 c = viewProjection * glm::vec4(p, 1.0f);
+        return glm::vec2((c.x / c.w * 0.5f + 0.5f) * kWidth, (0.5f - c.y / c.w * 0.5f) * kHeight);
+    };
+    std::set<std::pair<int, int>> frontVertexPixels;
+    for (std::size_t v = 0; v < scene.mesh.vertexCount(); ++v)
+        if (glm::dot(scene.mesh.normals[v], eye - scene.mesh.positions[v]) > 0) {
+            const glm::vec2 q = pixelOf(scene.mesh.positions[v]);
+            frontVertexPixels.insert({static_cast<int>(q.x), static_cast<int>(q.y)});
+        }
+    const int frontVertices = static_cast<int>(frontVertexPixels.size());
+    std::set<std::pair<std::uint32_t, std::uint32_t>> edges;
+    double edgePixels = 0;
+    for (std::size_t t = 0; t < scene.mesh.triangleCount(); ++t) {
+        const std::uint32_t* i = &scene.mesh.indices[3 * t];
+        const glm::vec2 a = pixelOf(scene.mesh.positions[i[0]]), b = pixelOf(scene.mesh.positions[i[1]]),
+                        c = pixelOf(scene.mesh.positions[i[2]]);
+        if ((b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y) >= 0) continue;  // y runs down: front faces turn negative
+        for (int k = 0; k < 3; ++k) {
+            const std::uint32_t p = std::min(i[k], i[(k + 1) % 3]), q = std::max(i[k], i[(k + 1) % 3]);
+            if (!edges.insert({p, q}).second) continue;
+            const glm::vec2 d = pixelOf(scene.mesh.positions[p]) - pixelOf(scene.mesh.positions[q]);
+            edgePixels += std::max(std::abs(d.x), std::abs(d.y));
+        }
+    }
+    // The overlay's panel darkens (by 55%) a rectangle at least its five lines of text tall and as
+    // wide as its "triangles: N" line.
+    const std::string triangles = fmt::format("triangles: {}", scene.mesh.triangleCount());
+    const int panel = (BitmapFont::textHeight("e\nt\nf\nm\nh") + 8) * (BitmapFont::textWidth(triangles) + 8);
+    const nm::Image& map = scene.maps.at("normal-map");
+    const int mapRectangle = kWidth * (kWidth * map.height / map.width);  // fitted to the width
+    struct Expected {
+        const char* keys;
+        int atLeast, atMost;
+        const char* why;
+    };
+    const Expected expected[] = {
+        {"o", panel, frame, "the overlay's panel"},
+        // Depth-tested lines: the far side of the tube hides some edges, and lines meet (measured 0.55).
+        {"w", static_cast<int>(edgePixels / 3), frame, "a line along each front-facing edge"},
+        {"n", frontVertices, frame, "a normal from each front-facing vertex"},
+        {"t", 2 * frontVertices, frame, "a tangent and a binormal from each front-facing vertex"},
+        {"h", frame, frame, "the help panel, larger than the frame, darkens all of it"},
+        {"f1", frame, frame, "the help panel, larger than the frame, darkens all of it"},
+        {"b", background, background, "a new background: exactly its pixels"},
+        {"a", mapRectangle - mapRectangle / 50, frame, "the map over the frame (a few texels may match what was there)"},
+        {"left", 3 * ring / 4, ring, "the light moves: the ring's lit pixels, nothing else"},
+    };
+    for (const Expected& e : expected) {
+        const int changed = differingPixels(viewOffscreen(e.keys, o), plain);
+        EXPECT_GE(changed, e.atLeast) << "keys " << e.keys << ": " << e.why;
+        EXPECT_LE(changed, e.atMost) << "keys " << e.keys << ": " << e.why;
+    }
     // Toggling twice gives the original back.
     EXPECT_EQ(differingPixels(viewOffscreen("w w", o), plain), 0);
     EXPECT_EQ(differingPixels(viewOffscreen("left right", o), plain), 0);
@@ -353,7 +411,7 @@ std::string viewCommand(const std::string& args) {
 }  // namespace
 
 TEST(ViewerWindow, StartsPrintsItsFirstFrameAndQuitsWithZeroOnQAndEsc) {
-    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    NMKIT_REQUIRE_XVFB();
     for (const std::string quit : {"q", "Escape"}) {
         const Session s = runSession("nmkit view", quit, viewCommand(""));
         EXPECT_EQ(s.status, 0) << s.log;
@@ -363,14 +421,15 @@ TEST(ViewerWindow, StartsPrintsItsFirstFrameAndQuitsWithZeroOnQAndEsc) {
 }
 
 TEST(ViewerWindow, EachEffectKeyChangesTheImageOrSaysWhyNot) {
-    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    NMKIT_REQUIRE_XVFB();
     // Start on gouraud so every working effect key changes something.
     const Session s = runSession("nmkit view", "p 2 p 3 p 4 p 5 p 6 p 7 p 8 p 9 p 1 p q",
                                  viewCommand("--no-overlay --effect gouraud"));
     ASSERT_EQ(s.status, 0) << s.log;
     const std::regex answer("^key ([0-9]): (.*)$");
     std::istringstream lines(s.log);
-    int shot = 1, changed = 0;
+    int shot = 1;
+    std::string switchedKeys, stayedKeys;
     nm::Image previous = nm::readImage(s.dir / "nmkit-view-001.png");
     for (std::string line; std::getline(lines, line);) {
         std::smatch m;
@@ -380,39 +439,44 @@ TEST(ViewerWindow, EachEffectKeyChangesTheImageOrSaysWhyNot) {
         if (switched) {
             EXPECT_EQ(m[2].str().rfind("effect ", 0), 0u) << line;
             EXPECT_GT(differingPixels(next, previous), kWidth * kHeight / 20) << line;
-            ++changed;
+            switchedKeys += m[1].str();
         } else {
             EXPECT_EQ(differingPixels(next, previous), 0) << line;
+            stayedKeys += m[1].str();
         }
         previous = next;
     }
     EXPECT_EQ(shot, 10) << s.log;
-    EXPECT_GE(changed, 2) << s.log;  // at least 2 (object space) and 1 (back to gouraud)
+    // The default scene has every map, so each bound key switches; only 9 has no effect.
+    EXPECT_EQ(switchedKeys, "23456781") << s.log;
+    EXPECT_EQ(stayedKeys, "9") << s.log;
 }
 
 TEST(ViewerWindow, ScreenshotOfEachModeMatchesTheOffscreenRender) {
-    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
-    const Session s = runSession("nmkit view", "1 p 2 p q", viewCommand("--no-overlay --tight"));
+    NMKIT_REQUIRE_XVFB();
+    // --screenshot in a window writes the first frame (the default object-space effect), 'p' the later ones.
+    const Session s = runSession("nmkit view", "1 p 2 p q", viewCommand("--no-overlay --tight --screenshot first.png"));
     ASSERT_EQ(s.status, 0) << s.log;
-    // The golden tolerance of the render tests (GLX and OSMesa are both llvmpipe).
-    const nm::test::ImageTolerance tolerance{4, 0.002, 0.15};
-    int shot = 0;
-    for (const std::string effect : {"gouraud", "object-space"}) {
-        const auto mine = s.dir / fmt::format("nmkit-view-{:03}.png", ++shot);
+    // GLX and OSMesa are both llvmpipe and were measured bit-identical: allow one level of rounding.
+    const std::vector<std::pair<std::string, std::string>> shots{
+        {"nmkit-view-001.png", "gouraud"}, {"nmkit-view-002.png", "object-space"}, {"first.png", "object-space"}};
+    for (const auto& [mine, effect] : shots) {
         const auto theirs = s.dir / (effect + ".png");
-        const auto render = nm::test::runNmkit(fmt::format("render --effect {} --size {}x{} --samples 1 -o {}", effect,
-                                                           kWidth, kHeight, nm::test::quote(theirs)),
-                                               s.dir);
-        ASSERT_EQ(render.status, 0) << render.output();
-        const auto d = nm::test::compareImages(nm::readImage(mine), nm::readImage(theirs), tolerance);
-        EXPECT_TRUE(d.sameShape);
-        EXPECT_LE(d.overFraction, tolerance.maxOverFraction) << effect << ": " << d.summary();
-        EXPECT_LE(d.meanAbsDiff, tolerance.maxMeanAbsDiff) << effect << ": " << d.summary();
+        if (!std::filesystem::exists(theirs)) {
+            const auto render = nm::test::runNmkit(fmt::format("render --effect {} --size {}x{} --samples 1 -o {}", effect,
+                                                               kWidth, kHeight, nm::test::quote(theirs)),
+                                                   s.dir);
+            ASSERT_EQ(render.status, 0) << render.output();
+        }
+        ASSERT_TRUE(std::filesystem::exists(s.dir / mine)) << mine << "\n" << s.log;
+        const auto d = nm::test::compareImages(nm::readImage(s.dir / mine), nm::readImage(theirs), {1, 0.0, 0.01});
+        EXPECT_TRUE(d.sameShape) << mine;
+        EXPECT_LE(d.maxChannelDiff, 1) << mine << " against " << effect << ": " << d.summary();
     }
 }
 
 TEST(ViewerWindow, ResizingTheWindowResizesTheFrame) {
-    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    NMKIT_REQUIRE_XVFB();
     const Session s = runSession("nmkit view", "p resize:200x100 p q", viewCommand(""));
     ASSERT_EQ(s.status, 0) << s.log;
     EXPECT_NE(s.log.find("resize: 200x100"), std::string::npos) << s.log;
@@ -425,7 +489,7 @@ TEST(ViewerWindow, ResizingTheWindowResizesTheFrame) {
 }
 
 TEST(ViewerWindow, MouseOrbitsPansAndZoomsAndResetRestoresTheView) {
-    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    NMKIT_REQUIRE_XVFB();
     const Session s = runSession("nmkit view",
                                  "p drag:1:40,0 p drag:2:0,20 p drag:3:0,-30 p wheel:down p r p q",
                                  viewCommand("--no-overlay"));
@@ -440,7 +504,7 @@ TEST(ViewerWindow, MouseOrbitsPansAndZoomsAndResetRestoresTheView) {
 }
 
 TEST(ViewerWindow, LoadPromptLoadsATypedMeshKeepsTheSceneOnABadPathAndCancelsOnEsc) {
-    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run or xdotool not installed";
+    NMKIT_REQUIRE_XVFB();
     const std::string bunny = nm::test::sharedData("models/bunny-low-4800.obj").string();
     if (!std::filesystem::exists(bunny)) GTEST_SKIP() << "no shared data";
     // A bad path (its last character typed by mistake and erased), a good one, then text full of
@@ -511,27 +575,4 @@ TEST(ViewerOffscreen, LoadPromptTypesTextLoadsOnEnterAndKeepsTheSceneOnErrors) {
     bunnyScene.maps = defaultScene().maps;
     bunnyScene.environment = defaultScene().environment;
     EXPECT_EQ(differingPixels(loaded, viewOffscreen("", plain, &bunnyScene)), 0);
-}
-
-// Each demo in a window under Xvfb: tests/demo_smoke.sh, one ctest entry per demo.
-
-TEST(DemoOffscreen, EveryDemoRendersHeadless) {
-    int demos = 0;
-    for (const auto& entry : std::filesystem::directory_iterator(NMKIT_BIN_DIR)) {
-        const std::string name = entry.path().filename().string();
-        if (name.rfind("demo-", 0) != 0) continue;
-        ++demos;
-        const auto dir = nm::test::scratchDir();
-        const auto shot = dir / "shot.png";
-        const auto run = nm::test::runCommand(fmt::format("{} --offscreen --frames 2 --size {}x{} --samples 1 --screenshot {}",
-                                                          nm::test::quote(entry.path()), kWidth, kHeight,
-                                                          nm::test::quote(shot)),
-                                              dir);
-        EXPECT_EQ(run.status, 0) << name << ": " << run.output();
-        ASSERT_TRUE(std::filesystem::exists(shot)) << name;
-        const nm::Image image = nm::readImage(shot);
-        EXPECT_EQ(image.height, kHeight);
-        EXPECT_GT(coverage(image), 0.1) << name;
-    }
-    EXPECT_GE(demos, 1);
 }
