@@ -11,6 +11,10 @@ packages=(
   xvfb xdotool imagemagick
   gnuplot-nox  # bench/run.sh plots (not needed by CI)
 )
+# Node.js for the glTF validator (scripts/validate-gltf.sh, a ctest entry): Debian's nodejs and npm
+# where the commands are missing (a NodeSource nodejs brings its own npm and conflicts with Debian's).
+command -v node >/dev/null || packages+=(nodejs)
+command -v npm >/dev/null || packages+=(npm)
 if [ "${1:-}" = fuzz ]; then
   packages+=(clang libclang-rt-14-dev)
 fi

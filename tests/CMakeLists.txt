@@ -30,3 +30,15 @@ foreach(isa sse2 sse4.2 avx avx2 avx512)
   add_test(NAME isa-${isa} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/isa_run.sh ${isa} $<TARGET_FILE:nmkit_tests> $<TARGET_FILE:nmkit>)
   set_tests_properties(isa-${isa} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endforeach()
+
+# Every glTF the GoogleTest suite wrote (its scratch folder) through the Khronos glTF validator
+# (scripts/validate-gltf.sh; fails on any error, skips without node/npm unless CI=true), after the suite.
+# ctest reads this file after the discovered tests, so the entry can depend on every one of them
+# (DEPENDS orders without adding tests: a -R / -E selection stays as asked).
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/gltf_validator.cmake
+  "add_test(gltf-validator bash [==[${CMAKE_SOURCE_DIR}/scripts/validate-gltf.sh]==] --scratch [==[${CMAKE_BINARY_DIR}/test-scratch]==])\n"
+  "set_tests_properties(gltf-validator PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)\n"
+  "if(DEFINED nmkit_tests_TESTS)\n"
+  "  set_tests_properties(gltf-validator PROPERTIES DEPENDS \"\${nmkit_tests_TESTS}\")\n"
+  "endif()\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/gltf_validator.cmake)

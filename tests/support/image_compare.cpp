@@ -13,9 +13,10 @@ namespace {
 
 int byteOf(float v) { return static_cast<int>(quantize(v, PixelFormat::UInt8)); }
 
-bool updating() {
-    const char* env = std::getenv("NMKIT_UPDATE_GOLDENS");
-    return env && std::string(env) == "1";
+// Where scripts/update-goldens.sh collects the images that do not match (empty: not collecting).
+std::filesystem::path candidateDir() {
+    const char* env = std::getenv("NMKIT_GOLDEN_CANDIDATES");
+    return env && *env ? std::filesystem::path(env) : std::filesystem::path();
 }
 
 }  // namespace
@@ -77,15 +78,27 @@ std::filesystem::path goldenPath(const std::string& name) {
 
 ::testing::AssertionResult matchesGolden(const Image& actual, const std::string& name, const ImageTolerance& tolerance) {
     const auto golden = goldenPath(name);
-    if (updating()) {
-        std::filesystem::create_directories(golden.parent_path());
-        writeImage(golden, actual, PixelFormat::UInt8);
-        std::printf("updated golden %s\n", golden.string().c_str());
-        return ::testing::AssertionSuccess();
+    // The old switch made every comparison pass while it overwrote the goldens; it must not pass silently.
+    if (std::getenv("NMKIT_UPDATE_GOLDENS"))
+        return ::testing::AssertionFailure() << "NMKIT_UPDATE_GOLDENS is no longer read: unset it and regenerate goldens "
+                                                "with scripts/update-goldens.sh";
+    const std::filesystem::path candidates = candidateDir();
+    if (!candidates.empty() && std::filesystem::weakly_canonical(candidates) ==
+                                   std::filesystem::weakly_canonical(golden.parent_path()))
+        return ::testing::AssertionFailure() << "NMKIT_GOLDEN_CANDIDATES must not be " << golden.parent_path()
+                                             << ": scripts/update-goldens.sh copies candidates there after the run";
+    // Collecting never changes the verdict: the image is written as a candidate, and the test still fails.
+    auto collect = [&]() -> std::string {
+        if (candidates.empty()) return "";
+        std::filesystem::create_directories(candidates);
+        writeImage(candidates / (name + ".png"), actual, PixelFormat::UInt8);
+        return "; wrote the candidate " + (candidates / (name + ".png")).string();
+    };
+    if (!std::filesystem::exists(golden)) {
+        const std::string wrote = collect();
+        return ::testing::AssertionFailure() << "no golden " << golden << wrote
+                                             << " (make it with scripts/update-goldens.sh and look at it)";
     }
-    if (!std::filesystem::exists(golden))
-        return ::testing::AssertionFailure()
-               << "no golden " << golden << " (create it with scripts/update-goldens.sh and look at it)";
     const Image expected = readImage(golden);
     const ImageDifference d = compareImages(actual, expected, tolerance);
     const bool pass = d.sameShape && d.overFraction <= tolerance.maxOverFraction && d.meanAbsDiff <= tolerance.maxMeanAbsDiff;
@@ -100,12 +113,13 @@ std::filesystem::path goldenPath(const std::string& name) {
     std::filesystem::create_directories(dir);
     writeImage(dir / (name + ".actual.png"), actual, PixelFormat::UInt8);
     writeImage(dir / (name + ".diff.png"), differenceImage(actual, expected), PixelFormat::UInt8);
+    const std::string wrote = collect();
     return ::testing::AssertionFailure() << "image differs from golden " << golden << ": " << d.summary()
                                          << fmt::format(" [{}x{}x{} vs {}x{}x{}]", actual.width, actual.height,
                                                         actual.channels, expected.width, expected.height,
                                                         expected.channels)
                                          << "; wrote " << (dir / (name + ".actual.png")) << " and "
-                                         << (dir / (name + ".diff.png"));
+                                         << (dir / (name + ".diff.png")) << wrote;
 }
 
 }  // namespace nm::test

@@ -31,9 +31,12 @@ ImageDifference compareImages(const Image& actual, const Image& expected, const 
 // Grey where equal, red scaled by the largest channel difference (x16), so small differences show.
 Image differenceImage(const Image& actual, const Image& expected);
 
-// Compares `actual` with tests/golden/NAME.png. With NMKIT_UPDATE_GOLDENS=1 it writes the golden
-// instead (and the test passes). On failure it writes NAME.actual.png and NAME.diff.png into the
-// test's scratch folder and reports the numbers.
+// Compares `actual` with tests/golden/NAME.png. On failure it writes NAME.actual.png and NAME.diff.png
+// into the test's scratch folder and reports the numbers. Nothing makes it pass without a match: with
+// NMKIT_GOLDEN_CANDIDATES=DIR (set by scripts/update-goldens.sh, the one way to update goldens) a
+// missing or differing golden also writes DIR/NAME.png, and the comparison still fails; the script
+// copies the candidates into tests/golden/ afterwards and reruns the comparisons. The retired
+// NMKIT_UPDATE_GOLDENS makes every comparison fail.
 ::testing::AssertionResult matchesGolden(const Image& actual, const std::string& name,
                                          const ImageTolerance& tolerance = {});
 
