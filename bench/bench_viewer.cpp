@@ -5,7 +5,6 @@
 
 #include <benchmark/benchmark.h>
 
-#include "app/demo_scenes.h"
 #include "app/viewer.h"
 #include "gl/context.h"
 #include "io/image.h"

@@ -13,7 +13,7 @@
 
 #include "core/mesh.h"
 #include "geometry/tangent_convention.h"
-#include "io/image.h"
+#include "core/image.h"
 
 namespace nm::bake {
 

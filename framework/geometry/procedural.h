@@ -3,7 +3,7 @@
 // analytically from a high-detail surface (embossed brick tiles with a rivet in each), so the
 // renderer can show what normal mapping adds without any downloaded data.
 #include "core/mesh.h"
-#include "io/image.h"
+#include "core/image.h"
 
 namespace nm::procedural {
 

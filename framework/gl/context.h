@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "io/image.h"
+#include "core/image.h"
 
 namespace nm::gl {
 

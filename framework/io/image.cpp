@@ -268,13 +268,6 @@ PixelFormat defaultFormatFor(const std::filesystem::path& path) {
     return lowerExtension(path) == ".exr" ? PixelFormat::Float32 : PixelFormat::UInt8;
 }
 
-unsigned quantize(float v, PixelFormat format) {
-    const float scale = format == PixelFormat::UInt16 ? 65535.0f : 255.0f;
-    if (!(v > 0.0f)) return 0;  // also maps NaN to 0
-    if (v >= 1.0f) return static_cast<unsigned>(scale);
-    return static_cast<unsigned>(std::lround(v * scale));
-}
-
 bool isReadableImage(const std::filesystem::path& path) {
     static constexpr const char* kExtensions[] = {".png", ".tga", ".exr", ".tif", ".tiff", ".jpg", ".jpeg", ".hdr"};
     const std::string ext = lowerExtension(path);

@@ -4,28 +4,10 @@
 // channels interleaved. 8- and 16-bit files map to [0,1].
 #include <cstdint>
 #include <filesystem>
-#include <vector>
+
+#include "core/image.h"
 
 namespace nm {
-
-struct Image {
-    int width = 0;
-    int height = 0;
-    int channels = 0;
-    std::vector<float> pixels;
-
-    Image() = default;
-    Image(int w, int h, int c, float fill = 0.0f)
-        : width(w), height(h), channels(c), pixels(static_cast<std::size_t>(w) * h * c, fill) {}
-
-    float* at(int x, int y) { return pixels.data() + (static_cast<std::size_t>(y) * width + x) * channels; }
-    const float* at(int x, int y) const {
-        return pixels.data() + (static_cast<std::size_t>(y) * width + x) * channels;
-    }
-    bool empty() const { return pixels.empty(); }
-};
-
-enum class PixelFormat { UInt8, UInt16, Float32 };
 
 // The storage a file name implies: .exr -> Float32, everything else -> UInt8.
 PixelFormat defaultFormatFor(const std::filesystem::path& path);
@@ -65,7 +47,5 @@ inline void writeImage(const std::filesystem::path& path, const Image& image) {
 // writeImage through OpenImageIO even for the 8- and 16-bit PNGs libpng encodes (tests compare both).
 void writeImageWithOpenImageIO(const std::filesystem::path& path, const Image& image, PixelFormat format);
 
-// The integer value an 8- or 16-bit file stores for v, exactly as writeImage does it.
-unsigned quantize(float v, PixelFormat format);
 
 }  // namespace nm

@@ -24,7 +24,7 @@
 #include "core/mesh.h"
 #include "geometry/tangent_convention.h"
 #include "gl/context.h"
-#include "io/image.h"
+#include "core/image.h"
 #include "render/camera.h"
 #include "render/effect.h"
 #include "render/sh_irradiance.h"

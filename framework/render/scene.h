@@ -8,7 +8,7 @@
 
 #include "core/mesh.h"
 #include "geometry/tangent_convention.h"
-#include "io/image.h"
+#include "core/image.h"
 
 namespace nm::render {
 

@@ -11,7 +11,7 @@
 
 #include <glm/glm.hpp>
 
-#include "io/image.h"
+#include "core/image.h"
 
 namespace nm::render {
 

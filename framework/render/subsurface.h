@@ -16,7 +16,7 @@
 #include <glm/glm.hpp>
 
 #include "core/mesh.h"
-#include "io/image.h"
+#include "core/image.h"
 
 namespace nm::render {
 

@@ -1,27 +1,24 @@
 #pragma once
-// Scenes the tutorial demos show. Maps are baked by `nmkit bake` (the nmkit binary beside the demo)
-// on the first run and cached; without the data or the baker a demo falls back to the built-in
-// procedural scene and says so.
+// What the tutorial demos share (demos/common, not the library): the bunny scene and its maps, baked
+// in-process by the bake job `nmkit bake` runs, on the first run, and cached; without the data a
+// demo falls back to the built-in procedural scene and says so.
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "app/viewer.h"
+#include "jobs/bake_job.h"
 
-namespace nm::app {
+namespace nm::demos {
 
 // $NMKIT_CACHE_DIR, else <folder of the running program>/../cache (build/cache in a build tree).
 std::filesystem::path cacheDir();
 
-// The cached map `name` (e.g. "bunny-object.png"): baked once with
-// `nmkit bake LOW HIGH <bakeArguments> -o CACHE/name` when it or one of `alsoWritten` (files the
-// arguments make the baker write into the cache, e.g. --occlusion-out) is missing. nullopt (after
-// printing why) when the inputs or the bake command are missing or the bake fails. In
-// bakeArguments "{cache}" stands for the cache folder.
-std::optional<std::filesystem::path> cachedBake(const std::filesystem::path& low, const std::filesystem::path& high,
-                                                const std::string& bakeArguments, const std::string& name,
-                                                const std::vector<std::string>& alsoWritten = {});
+// Runs `job` once: its output paths are file names inside cacheDir(), and while every one of them is
+// there the bake is not run again. Returns the normal map's path; nullopt (after printing why) when
+// the inputs are missing or the bake fails.
+std::optional<std::filesystem::path> cachedBake(jobs::BakeJob job);
 
 // Which baked maps bakedBunny() provides.
 struct BunnyMaps {
@@ -31,11 +28,11 @@ struct BunnyMaps {
 };
 // The low-poly bunny with the maps asked for, baked from the full bunny in sharedDataDir/models;
 // nullopt when the data or the baker is missing.
-std::optional<SceneData> bakedBunny(const std::filesystem::path& sharedDataDir, const BunnyMaps& maps);
+std::optional<app::SceneData> bakedBunny(const std::filesystem::path& sharedDataDir, const BunnyMaps& maps);
 
 // The low-poly Stanford bunny (bunny-low-4800.obj from sharedDataDir/models) with the maps asked for,
 // baked from the full bunny; the default procedural scene when either is unavailable.
-SceneData bunnyOrDefaultScene(const std::filesystem::path& sharedDataDir, const BunnyMaps& maps = {.objectSpace = true});
+app::SceneData bunnyOrDefaultScene(const std::filesystem::path& sharedDataDir, const BunnyMaps& maps = {.objectSpace = true});
 
 // One tutorial demo: a split screen of two effects, starting on the right-hand one.
 struct SplitDemo {
@@ -50,4 +47,4 @@ struct SplitDemo {
 // Parses the viewer options (the demo's settings are their defaults) and runs the viewer.
 int runSplitDemo(int argc, char** argv, const SplitDemo& demo);
 
-}  // namespace nm::app
+}  // namespace nm::demos
