@@ -56,133 +56,228 @@ const char* attributeGlslName(Attribute a) { return kAttributes[static_cast<int>
 const char* attributeName(Attribute a) { return kAttributes[static_cast<int>(a)].name; }
 const char* semanticName(Semantic s) { return kSemanticNames[static_cast<int>(s)]; }
 
-EffectDescription parseEffect(const std::filesystem::path& file) {
-    std::ifstream in(file);
-    if (!in) fail(file, "cannot open effect file");
-    EffectDescription effect;
-    effect.file = file;
-    const auto dir = file.parent_path();
-    std::string raw;
-    std::size_t lineNo = 0;
-    auto knownFeature = [&](const std::string& name) {
-        return std::any_of(effect.features.begin(), effect.features.end(),
-                           [&](const auto& f) { return f.name == name; });
-    };
-    while (std::getline(in, raw)) {
-        ++lineNo;
-        if (auto hash = raw.find('#'); hash != std::string::npos) raw.erase(hash);
-        auto words = splitWords(raw);
-        if (words.empty()) continue;
-        const std::string& key = words[0];
-        // Optional trailing "if FEATURE".
-        std::string condition;
-        if (words.size() >= 3 && words[words.size() - 2] == "if" && key != "summary") {
-            condition = words.back();
-            if (!knownFeature(condition[0] == '!' ? condition.substr(1) : condition))
-                failAtLine(file, lineNo, fmt::format("'if {}': no such feature declared above", condition));
-            words.resize(words.size() - 2);
-        }
-        auto expectArgs = [&](std::size_t n, const char* usage) {
-            if (words.size() != n + 1) failAtLine(file, lineNo, fmt::format("expected '{}'", usage));
-        };
-        if (key == "effect") {
-            expectArgs(1, "effect NAME");
-            effect.name = words[1];
-        } else if (key == "summary") {
-            // The rest of the line, as written.
-            const auto start = raw.find_first_not_of(" \t", raw.find("summary") + 7);
-            const auto end = raw.find_last_not_of(" \t\r");
-            effect.summary = start == std::string::npos ? "" : raw.substr(start, end - start + 1);
-        } else if (key == "glsl") {
-            expectArgs(1, "glsl VERSION");
-            try {
-                effect.glslVersion = std::stoi(words[1]);
-            } catch (const std::exception&) {
-                failAtLine(file, lineNo, "expected a GLSL version number such as 330");
+namespace {
+
+// Reads .effect files (and what they include or extend) into one EffectDescription.
+class EffectParser {
+public:
+    explicit EffectParser(EffectDescription& effect) : effect_(effect) {}
+
+    // `depth` counts nested include / extends lines (a cycle ends at kMaxDepth with an error).
+    void parseFile(const std::filesystem::path& file, int depth) {
+        std::ifstream in(file);
+        if (!in) fail(file, "cannot open effect file");
+        std::string raw;
+        std::size_t lineNo = 0;
+        bool declared = false;  // any declaration yet (extends must come first)
+        while (std::getline(in, raw)) {
+            ++lineNo;
+            if (auto hash = raw.find('#'); hash != std::string::npos) raw.erase(hash);
+            Line line{file, lineNo, raw, splitWords(raw), {}};
+            if (line.words.empty()) continue;
+            if (line.words[0] == "extends") {
+                if (declared)
+                    failAtLine(file, lineNo, "'extends' must be the first declaration of an effect file");
+                expectArgs(line, 1, "extends EFFECT");
+                nested(line, file.parent_path() / (line.words[1] + ".effect"), depth);
+                overriding_ = true;
+            } else if (line.words[0] == "include") {
+                expectArgs(line, 1, "include FILE");
+                nested(line, file.parent_path() / line.words[1], depth);
+            } else {
+                declare(line);
             }
-            if (effect.glslVersion < 330) failAtLine(file, lineNo, "GLSL version must be 330 or newer");
-        } else if (key == "stage") {
-            if (words.size() < 3) failAtLine(file, lineNo, "expected 'stage vertex|fragment FILE [FILE...]'");
-            EffectDescription::Source source;
-            if (words[1] == "vertex") source.stage = Stage::Vertex;
-            else if (words[1] == "fragment") source.stage = Stage::Fragment;
-            else failAtLine(file, lineNo, fmt::format("unknown stage '{}' (expected vertex or fragment)", words[1]));
-            for (std::size_t i = 2; i < words.size(); ++i) {
-                auto path = dir / words[i];
-                if (!std::filesystem::exists(path))
-                    failAtLine(file, lineNo, fmt::format("stage source '{}' not found", path.string()));
-                source.files.push_back(path);
-            }
-            source.line = lineNo;
-            effect.stages.push_back(std::move(source));
-        } else if (key == "feature") {
-            if (!condition.empty()) failAtLine(file, lineNo, "a feature cannot be conditional ('if' on a feature line)");
-            if (words.size() != 3 && (words.size() < 5 || words[3] != "when"))
-                failAtLine(file, lineNo, "expected 'feature NAME on|off [when ROLE...]'");
-            if (words[2] != "on" && words[2] != "off") failAtLine(file, lineNo, "expected 'on' or 'off'");
-            if (!std::regex_match(words[1], std::regex("[A-Z_][A-Z0-9_]*")))
-                failAtLine(file, lineNo, "feature names are upper-case identifiers (they become #defines)");
-            if (knownFeature(words[1])) failAtLine(file, lineNo, fmt::format("feature '{}' declared twice", words[1]));
-            effect.features.push_back({words[1], words[2] == "on", {words.begin() + std::min<std::size_t>(words.size(), 4), words.end()}});
-        } else if (key == "needs") {
-            if (words.size() < 2) failAtLine(file, lineNo, "expected 'needs ROLE [ROLE...]'");
-            effect.needs.emplace_back(words.begin() + 1, words.end());
-        } else if (key == "bind") {
-            expectArgs(2, "bind UNIFORM SEMANTIC [if FEATURE]");
-            const auto* it = std::find(std::begin(kSemanticNames), std::end(kSemanticNames), words[2]);
-            if (it == std::end(kSemanticNames))
-                failAtLine(file, lineNo,
-                           fmt::format("unknown semantic '{}' (expected {})", words[2],
-                                       fmt::join(std::begin(kSemanticNames), std::end(kSemanticNames), ", ")));
-            effect.bindings.push_back(
-                {words[1], static_cast<Semantic>(it - std::begin(kSemanticNames)), condition});
-        } else if (key == "attribute") {
-            expectArgs(1, "attribute position|normal|uv|tangent|binormal [if FEATURE]");
-            auto it = std::find_if(std::begin(kAttributes), std::end(kAttributes),
-                                   [&](const AttributeInfo& a) { return words[1] == a.name; });
-            if (it == std::end(kAttributes))
-                failAtLine(file, lineNo,
-                           fmt::format("unknown attribute '{}' (expected position, normal, uv, tangent or binormal)",
-                                       words[1]));
-            effect.attributes.push_back({it->attribute, condition});
-        } else if (key == "texture") {
-            expectArgs(2, "texture UNIFORM ROLE [if FEATURE]");
-            effect.textures.push_back({words[1], words[2], condition});
-        } else if (key == "parameter") {
-            if (words.size() < 4) failAtLine(file, lineNo, "expected 'parameter UNIFORM TYPE DEFAULT...'");
-            static const std::map<std::string, int> types = {{"float", 1}, {"vec2", 2}, {"vec3", 3}, {"vec4", 4}};
-            auto type = types.find(words[2]);
-            if (type == types.end())
-                failAtLine(file, lineNo, fmt::format("unknown parameter type '{}' (expected float, vec2, vec3 or vec4)",
-                                                     words[2]));
-            if (words.size() != 3 + static_cast<std::size_t>(type->second))
-                failAtLine(file, lineNo, fmt::format("a {} parameter needs {} default values", words[2], type->second));
-            EffectDescription::Parameter p{words[1], type->second, {}, condition};
-            for (std::size_t i = 3; i < words.size(); ++i) {
-                try {
-                    std::size_t used = 0;
-                    p.defaults.push_back(std::stof(words[i], &used));
-                    if (used != words[i].size()) throw std::invalid_argument("trailing");
-                } catch (const std::exception&) {
-                    failAtLine(file, lineNo, fmt::format("'{}' is not a number", words[i]));
-                }
-            }
-            effect.parameters.push_back(std::move(p));
-        } else {
-            failAtLine(file, lineNo,
-                       fmt::format("unknown keyword '{}' (expected effect, summary, glsl, stage, feature, attribute, "
-                                   "texture, parameter, bind or needs)",
-                                   key));
+            declared = true;
         }
     }
-    if (effect.name.empty()) fail(file, "missing 'effect NAME' line");
-    auto hasStage = [&](Stage s) {
-        return std::any_of(effect.stages.begin(), effect.stages.end(), [&](const auto& src) { return src.stage == s; });
+
+    void check(const std::filesystem::path& file) const {
+        if (effect_.name.empty()) fail(file, "missing 'effect NAME' line");
+        auto hasStage = [&](Stage s) {
+            return std::any_of(effect_.stages.begin(), effect_.stages.end(), [&](const auto& src) { return src.stage == s; });
+        };
+        if (!hasStage(Stage::Vertex) || !hasStage(Stage::Fragment))
+            fail(file, "an effect needs one 'stage vertex' and one 'stage fragment' line");
+        if (effect_.attributes.empty() || effect_.attributes.front().attribute != Attribute::Position)
+            fail(file, "the first attribute must be 'attribute position'");
+    }
+
+private:
+    static constexpr int kMaxDepth = 8;
+
+    struct Line {
+        const std::filesystem::path& file;
+        std::size_t number;
+        const std::string& raw;
+        std::vector<std::string> words;
+        std::string condition;  // a trailing "if FEATURE"
     };
-    if (!hasStage(Stage::Vertex) || !hasStage(Stage::Fragment))
-        fail(file, "an effect needs one 'stage vertex' and one 'stage fragment' line");
-    if (effect.attributes.empty() || effect.attributes.front().attribute != Attribute::Position)
-        fail(file, "the first attribute must be 'attribute position'");
+
+    [[noreturn]] static void failAt(const Line& line, const std::string& what) { failAtLine(line.file, line.number, what); }
+    static void expectArgs(const Line& line, std::size_t n, const char* usage) {
+        if (line.words.size() != n + 1) failAt(line, fmt::format("expected '{}'", usage));
+    }
+
+    void nested(const Line& line, const std::filesystem::path& target, int depth) {
+        if (depth + 1 >= kMaxDepth) failAt(line, fmt::format("more than {} nested include / extends lines (a cycle?)", kMaxDepth));
+        if (!std::filesystem::exists(target)) failAt(line, fmt::format("'{}' not found", target.string()));
+        parseFile(target, depth + 1);
+    }
+
+    bool knownFeature(const std::string& name) const { return findFeature(name) != effect_.features.end(); }
+    std::vector<EffectDescription::Feature>::iterator findFeature(const std::string& name) const {
+        return std::find_if(effect_.features.begin(), effect_.features.end(), [&](const auto& f) { return f.name == name; });
+    }
+
+    // Adds `item`, or with 'extends' replaces the parent's item that `same` matches.
+    template <typename T, typename Same>
+    void addOrReplace(std::vector<T>& items, T item, Same same) {
+        if (overriding_)
+            for (T& existing : items)
+                if (same(existing)) {
+                    existing = std::move(item);
+                    return;
+                }
+        items.push_back(std::move(item));
+    }
+
+    void declare(Line& line) {
+        auto& words = line.words;
+        const std::string key = words[0];
+        if (words.size() >= 3 && words[words.size() - 2] == "if" && key != "summary") {
+            line.condition = words.back();
+            if (!knownFeature(line.condition[0] == '!' ? line.condition.substr(1) : line.condition))
+                failAt(line, fmt::format("'if {}': no such feature declared above", line.condition));
+            words.resize(words.size() - 2);
+        }
+        if (key == "effect") {
+            expectArgs(line, 1, "effect NAME");
+            effect_.name = words[1];
+        } else if (key == "summary") {
+            // The rest of the line, as written.
+            const auto start = line.raw.find_first_not_of(" \t", line.raw.find("summary") + 7);
+            const auto end = line.raw.find_last_not_of(" \t\r");
+            effect_.summary = start == std::string::npos ? "" : line.raw.substr(start, end - start + 1);
+        } else if (key == "glsl") {
+            declareGlsl(line);
+        } else if (key == "stage") {
+            declareStage(line);
+        } else if (key == "feature") {
+            declareFeature(line);
+        } else if (key == "needs") {
+            if (words.size() < 2) failAt(line, "expected 'needs ROLE [ROLE...]'");
+            effect_.needs.emplace_back(words.begin() + 1, words.end());
+        } else if (key == "bind") {
+            declareBinding(line);
+        } else if (key == "attribute") {
+            declareAttribute(line);
+        } else if (key == "texture") {
+            expectArgs(line, 2, "texture UNIFORM ROLE [if FEATURE]");
+            addOrReplace(effect_.textures, {words[1], words[2], line.condition}, [&](const auto& t) { return t.uniform == words[1]; });
+        } else if (key == "parameter") {
+            declareParameter(line);
+        } else {
+            failAt(line, fmt::format("unknown keyword '{}' (expected effect, summary, extends, include, glsl, stage, feature, "
+                                     "attribute, texture, parameter, bind or needs)",
+                                     key));
+        }
+    }
+
+    void declareGlsl(const Line& line) {
+        expectArgs(line, 1, "glsl VERSION");
+        try {
+            effect_.glslVersion = std::stoi(line.words[1]);
+        } catch (const std::exception&) {
+            failAt(line, "expected a GLSL version number such as 330");
+        }
+        if (effect_.glslVersion < 330) failAt(line, "GLSL version must be 330 or newer");
+    }
+
+    void declareStage(const Line& line) {
+        const auto& words = line.words;
+        if (words.size() < 3) failAt(line, "expected 'stage vertex|fragment FILE [FILE...]'");
+        EffectDescription::Source source;
+        if (words[1] == "vertex") source.stage = Stage::Vertex;
+        else if (words[1] == "fragment") source.stage = Stage::Fragment;
+        else failAt(line, fmt::format("unknown stage '{}' (expected vertex or fragment)", words[1]));
+        for (std::size_t i = 2; i < words.size(); ++i) {
+            auto path = line.file.parent_path() / words[i];
+            if (!std::filesystem::exists(path)) failAt(line, fmt::format("stage source '{}' not found", path.string()));
+            source.files.push_back(path);
+        }
+        source.declaredIn = line.file;
+        source.line = line.number;
+        const Stage stage = source.stage;
+        addOrReplace(effect_.stages, std::move(source), [&](const auto& s) { return s.stage == stage; });
+    }
+
+    void declareFeature(const Line& line) {
+        const auto& words = line.words;
+        if (!line.condition.empty()) failAt(line, "a feature cannot be conditional ('if' on a feature line)");
+        if (words.size() != 3 && (words.size() < 5 || words[3] != "when"))
+            failAt(line, "expected 'feature NAME on|off [when ROLE...]'");
+        if (words[2] != "on" && words[2] != "off") failAt(line, "expected 'on' or 'off'");
+        if (!std::regex_match(words[1], std::regex("[A-Z_][A-Z0-9_]*")))
+            failAt(line, "feature names are upper-case identifiers (they become #defines)");
+        if (!overriding_ && knownFeature(words[1])) failAt(line, fmt::format("feature '{}' declared twice", words[1]));
+        addOrReplace(effect_.features, {words[1], words[2] == "on", {words.begin() + std::min<std::size_t>(words.size(), 4), words.end()}},
+                     [&](const auto& f) { return f.name == words[1]; });
+    }
+
+    void declareBinding(const Line& line) {
+        const auto& words = line.words;
+        expectArgs(line, 2, "bind UNIFORM SEMANTIC [if FEATURE]");
+        const auto* it = std::find(std::begin(kSemanticNames), std::end(kSemanticNames), words[2]);
+        if (it == std::end(kSemanticNames))
+            failAt(line, fmt::format("unknown semantic '{}' (expected {})", words[2],
+                                     fmt::join(std::begin(kSemanticNames), std::end(kSemanticNames), ", ")));
+        addOrReplace(effect_.bindings, {words[1], static_cast<Semantic>(it - std::begin(kSemanticNames)), line.condition},
+                     [&](const auto& b) { return b.uniform == words[1]; });
+    }
+
+    void declareAttribute(const Line& line) {
+        expectArgs(line, 1, "attribute position|normal|uv|tangent|binormal [if FEATURE]");
+        auto it = std::find_if(std::begin(kAttributes), std::end(kAttributes),
+                               [&](const AttributeInfo& a) { return line.words[1] == a.name; });
+        if (it == std::end(kAttributes))
+            failAt(line, fmt::format("unknown attribute '{}' (expected position, normal, uv, tangent or binormal)", line.words[1]));
+        effect_.attributes.push_back({it->attribute, line.condition});
+    }
+
+    void declareParameter(const Line& line) {
+        const auto& words = line.words;
+        if (words.size() < 4) failAt(line, "expected 'parameter UNIFORM TYPE DEFAULT...'");
+        static const std::map<std::string, int> types = {{"float", 1}, {"vec2", 2}, {"vec3", 3}, {"vec4", 4}};
+        auto type = types.find(words[2]);
+        if (type == types.end())
+            failAt(line, fmt::format("unknown parameter type '{}' (expected float, vec2, vec3 or vec4)", words[2]));
+        if (words.size() != 3 + static_cast<std::size_t>(type->second))
+            failAt(line, fmt::format("a {} parameter needs {} default values", words[2], type->second));
+        EffectDescription::Parameter p{words[1], type->second, {}, line.condition};
+        for (std::size_t i = 3; i < words.size(); ++i) {
+            try {
+                std::size_t used = 0;
+                p.defaults.push_back(std::stof(words[i], &used));
+                if (used != words[i].size()) throw std::invalid_argument("trailing");
+            } catch (const std::exception&) {
+                failAt(line, fmt::format("'{}' is not a number", words[i]));
+            }
+        }
+        addOrReplace(effect_.parameters, std::move(p), [&](const auto& q) { return q.uniform == words[1]; });
+    }
+
+    EffectDescription& effect_;
+    bool overriding_ = false;  // after 'extends': declarations replace the parent's of the same name
+};
+
+}  // namespace
+
+EffectDescription parseEffect(const std::filesystem::path& file) {
+    EffectDescription effect;
+    effect.file = file;
+    EffectParser parser(effect);
+    parser.parseFile(file, 0);
+    parser.check(file);
     return effect;
 }
 

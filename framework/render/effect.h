@@ -18,6 +18,11 @@
 //   parameter UNIFORM float|vec2|vec3|vec4 DEFAULT... [if FEATURE]
 //   bind UNIFORM SEMANTIC [if FEATURE]        the renderer supplies UNIFORM from SEMANTIC (see Semantic)
 //   needs ROLE [ROLE...]                      the material must have at least one of these roles
+//   extends EFFECT                            first line only: start from EFFECT.effect's declarations;
+//                                             a later feature, stage, texture, parameter or bind line
+//                                             naming what it declares replaces that declaration in place
+//   include FILE                              FILE's declarations here, as if written here (FILE beside
+//                                             this one; shared blocks are NAME.effect-part files)
 // 'if FEATURE' may be 'if !FEATURE' (only while FEATURE is off).
 // Without bind lines the renderer still binds the historical names uModelViewProjection,
 // uLightDirObject and uEyePosObject to their semantics. Unknown keywords are errors.
@@ -53,7 +58,8 @@ struct EffectDescription {
     struct Source {
         Stage stage;
         std::vector<std::filesystem::path> files;
-        std::size_t line;  // in the .effect file
+        std::filesystem::path declaredIn;  // the .effect file with the stage line (a parent's, with extends)
+        std::size_t line;                  // in that file
     };
     struct Feature {
         std::string name;

@@ -105,7 +105,7 @@ GLuint compileStage(const gl::Functions& gl, const EffectDescription& effect, co
         gl.GetShaderInfoLog(shader, length, nullptr, log.data());
         gl.DeleteShader(shader);
         log.resize(std::strlen(log.c_str()));
-        failAtLine(effect.file, source.line,
+        failAtLine(source.declaredIn, source.line,
                    fmt::format("{} stage of effect '{}' does not compile:\n{}", stageName(source.stage), effect.name,
                                assembled.mapLog(log)));
     }
