@@ -56,29 +56,6 @@ const char* displayName(Display d) {
     return "?";
 }
 
-constexpr const char* kHelp =
-    "1-9      choose effect\n"
-    "a        cycle lit / map view / vertex-lit\n"
-    "s        split: gouraud | normal mapped\n"
-    "w        wireframe\n"
-    "n        normals\n"
-    "t        tangents (red) binormals (green)\n"
-    "c        light to tangent space on/off\n"
-    "m        MikkTSpace decode on/off\n"
-    "arrows   move the light\n"
-    "f        light follows the viewer on/off\n"
-    "b        background\n"
-    "r        reset view\n"
-    "l        load: type a mesh or map path\n"
-    "         (or drop the file on the window)\n"
-    "o        text overlay on/off\n"
-    "p        screenshot (png)\n"
-    "h, f1    this help\n"
-    "q, esc   quit\n"
-    "\n"
-    "left drag: orbit   middle drag: pan\n"
-    "right drag or wheel: zoom";
-
 std::string mapSummary(const std::map<std::string, Image>& maps) {
     if (maps.empty()) return "none";
     std::string s;
@@ -447,131 +424,159 @@ struct Viewer::Impl {
         else lightWorld = glm::transpose(view) * l;
     }
 
+    // One row of the viewer's keys: what triggers it, how help names it, what it does. The one table
+    // the key handler, the help overlay and `nmkit view --help` read (Viewer::keyHelp).
+    struct KeyBinding {
+        std::vector<int> keys;
+        const char* label;
+        const char* help;
+        void (Impl::*action)(int key, const std::string& prefix);
+    };
+    static const std::vector<KeyBinding>& keyBindings() {
+        static const std::vector<KeyBinding> table = {
+            {{'1', '2', '3', '4', '5', '6', '7', '8', '9'}, "1-9", "choose effect", &Impl::chooseEffectKey},
+            {{'A'}, "a", "cycle lit / map view / vertex-lit", &Impl::cycleDisplay},
+            {{'S'}, "s", "split: gouraud | normal mapped", &Impl::toggleSplit},
+            {{'W'}, "w", "wireframe", &Impl::toggleWireframe},
+            {{'N'}, "n", "normals", &Impl::toggleNormals},
+            {{'T'}, "t", "tangents (red) binormals (green)", &Impl::toggleTangents},
+            {{'C'}, "c", "light to tangent space on/off", &Impl::toggleLightConversion},
+            {{'M'}, "m", "MikkTSpace decode on/off", &Impl::toggleMikkTSpace},
+            {{Window::KeyLeft, Window::KeyRight, Window::KeyUp, Window::KeyDown}, "arrows", "move the light", &Impl::moveLightKey},
+            {{'F'}, "f", "light follows the viewer on/off", &Impl::toggleFollowLight},
+            {{'B'}, "b", "background", &Impl::nextBackground},
+            {{'R'}, "r", "reset view", &Impl::resetView},
+            {{'L'}, "l", "load: type a mesh or map path\n(or drop the file on the window)", &Impl::openPrompt},
+            {{'O'}, "o", "text overlay on/off", &Impl::toggleOverlay},
+            {{'P'}, "p", "screenshot (png)", &Impl::requestScreenshot},
+            {{'H', Window::KeyF1}, "h, f1", "this help", &Impl::toggleHelp},
+            {{'Q', Window::KeyEscape}, "q, esc", "quit", &Impl::quitKey},
+        };
+        return table;
+    }
+
     void handleKey(int key) {
         const std::string prefix = "key " + keyName(key);
         if (prompt) {
             handlePromptKey(key, prefix);
             return;
         }
-        switch (key) {
-            case '1': case '2': case '3': case '4': case '5': case '6': case '7': case '8': case '9': {
-                const EffectSlot& slot = effectSlots()[static_cast<std::size_t>(key - '1')];
-                if (slot.effect.empty()) say(fmt::format("{}: no effect on this key; staying with {}", prefix, effect));
-                else chooseEffect(slot.effect, prefix);
-                break;
+        for (const KeyBinding& binding : keyBindings())
+            if (std::find(binding.keys.begin(), binding.keys.end(), key) != binding.keys.end()) {
+                (this->*binding.action)(key, prefix);
+                dirty = true;
+                return;
             }
-            case 'A': {
-                Display next = display == Display::Lit ? Display::MapView
-                               : display == Display::MapView ? Display::VertexLit : Display::Lit;
-                if (next == Display::MapView && !showMapFor(effect)) {
-                    say(fmt::format("{}: no map to view; skipping map view", prefix));
-                    next = Display::VertexLit;
-                }
-                display = next;
-                if (display != Display::Lit) split = false;
-                say(fmt::format("{}: display {}{}", prefix, displayName(display),
-                                display == Display::MapView ? " (" + mapShown + ")" : ""));
-                break;
-            }
-            case 'W': say(fmt::format("{}: wireframe {}", prefix, onOff(wireframe = !wireframe))); break;
-            case 'N': say(fmt::format("{}: normals {}", prefix, onOff(normals = !normals))); break;
-            case 'T':
-                tangents = !tangents;
-                if (tangents && !scene.mesh.hasTangentFrames()) {
-                    if (scene.mesh.hasUvs()) {
-                        computeTangents(scene.mesh, scene.tangents);
-                        setMesh();
-                    } else {
-                        say(fmt::format("{}: the mesh has no uvs, so no tangent frames; tangents off", prefix));
-                        tangents = false;
-                        break;
-                    }
-                }
-                say(fmt::format("{}: tangents and binormals {}", prefix, onOff(tangents)));
-                break;
-            case 'C': {
-                // Tangent-space effects either move the light into tangent space per vertex (the
-                // article) or, with PER_PIXEL_TBN, bring the map's normal out per pixel instead.
-                if (!declares(effect, kPerPixelFrame)) {
-                    say(fmt::format("{}: effect {} has no light-to-tangent-space switch", prefix, effect));
-                    break;
-                }
-                std::set<std::string> next = features;
-                const bool perVertex = next.count(kPerPixelFrame) > 0;
-                if (perVertex) {
-                    next.erase(kPerPixelFrame);
-                    next.erase(kMikkTSpace);  // the exact decode needs the per-pixel frame
-                } else {
-                    next.insert(kPerPixelFrame);
-                }
-                useEffect(effect, &next);
-                features = renderer->features();
-                say(fmt::format("{}: light to tangent space {} ({} {})", prefix, perVertex ? "per vertex" : "off, per-pixel frame",
-                                kPerPixelFrame, onOff(!perVertex)));
-                break;
-            }
-            case Window::KeyLeft: moveLight(-10, 0); say(prefix + ": light left"); break;
-            case Window::KeyRight: moveLight(10, 0); say(prefix + ": light right"); break;
-            case Window::KeyUp: moveLight(0, 10); say(prefix + ": light up"); break;
-            case Window::KeyDown: moveLight(0, -10); say(prefix + ": light down"); break;
-            case 'M': {
-                // The exact MikkTSpace decode against the renormalised per-pixel frame, on the same map.
-                if (!declares(effect, kMikkTSpace)) {
-                    say(fmt::format("{}: effect {} has no MikkTSpace decode (the per-pixel frame effects have)", prefix, effect));
-                    break;
-                }
-                std::set<std::string> next = features;
-                const bool on = next.count(kMikkTSpace) == 0;
-                if (on) {
-                    next.insert(kMikkTSpace);
-                    if (declares(effect, kPerPixelFrame)) next.insert(kPerPixelFrame);  // decoded per pixel only
-                } else {
-                    next.erase(kMikkTSpace);
-                }
-                useEffect(effect, &next);
-                features = renderer->features();
-                say(fmt::format("{}: MikkTSpace decode {} ({} {})", prefix, onOff(on), kMikkTSpace, onOff(on)));
-                break;
-            }
-            case 'F':
-                followLight = !followLight;
-                if (!followLight) lightWorld = glm::transpose(glm::mat3(camera.view())) * lighting.toLightView;
-                else lighting.toLightView = glm::normalize(glm::mat3(camera.view()) * lightWorld);
-                say(fmt::format("{}: light {}", prefix, followLight ? "follows the viewer" : "fixed in the scene"));
-                break;
-            case 'B':
-                background = (background + 1) % static_cast<int>(std::size(kBackgrounds));
-                lighting.background = kBackgrounds[background];
-                say(fmt::format("{}: background {:.2f},{:.2f},{:.2f}", prefix, lighting.background.x, lighting.background.y,
-                                lighting.background.z));
-                break;
-            case 'R':
-                camera = home;
-                say(prefix + ": view reset");
-                break;
-            case 'L':
-                prompt.emplace();
-                say(prefix + ": load: type a mesh (.obj, .nmf, ...) or map ([ROLE=]image) path, Enter loads, Esc cancels");
-                break;
-            case 'S':
-                split = !split;
-                if (split) display = Display::Lit;  // the split screen shows two lit halves
-                say(fmt::format("{}: split screen {}{}", prefix, onOff(split),
-                                split ? fmt::format(" ({} | {})", options.splitLeft, normalMappedEffect()) : ""));
-                break;
-            case 'P': screenshotRequested = true; break;  // the frame loop writes it and says so
-            case 'O': say(fmt::format("{}: text overlay {}", prefix, onOff(showOverlay = !showOverlay))); break;
-            case 'H':
-            case Window::KeyF1: say(fmt::format("{}: help {}", prefix, onOff(help = !help))); break;
-            case 'Q':
-            case Window::KeyEscape:
-                say(prefix + ": quit");
-                quit = true;
-                if (window) window->requestClose();
-                break;
-            default: return;  // unbound keys stay silent
+        // unbound keys stay silent
+    }
+
+    void chooseEffectKey(int key, const std::string& prefix) {
+        const EffectSlot& slot = effectSlots()[static_cast<std::size_t>(key - '1')];
+        if (slot.effect.empty()) say(fmt::format("{}: no effect on this key; staying with {}", prefix, effect));
+        else chooseEffect(slot.effect, prefix);
+    }
+    void cycleDisplay(int, const std::string& prefix) {
+        Display next = display == Display::Lit ? Display::MapView : display == Display::MapView ? Display::VertexLit : Display::Lit;
+        if (next == Display::MapView && !showMapFor(effect)) {
+            say(fmt::format("{}: no map to view; skipping map view", prefix));
+            next = Display::VertexLit;
         }
-        dirty = true;
+        display = next;
+        if (display != Display::Lit) split = false;
+        say(fmt::format("{}: display {}{}", prefix, displayName(display), display == Display::MapView ? " (" + mapShown + ")" : ""));
+    }
+    void toggleWireframe(int, const std::string& prefix) { say(fmt::format("{}: wireframe {}", prefix, onOff(wireframe = !wireframe))); }
+    void toggleNormals(int, const std::string& prefix) { say(fmt::format("{}: normals {}", prefix, onOff(normals = !normals))); }
+    void toggleTangents(int, const std::string& prefix) {
+        tangents = !tangents;
+        if (tangents && !scene.mesh.hasTangentFrames()) {
+            if (!scene.mesh.hasUvs()) {
+                say(fmt::format("{}: the mesh has no uvs, so no tangent frames; tangents off", prefix));
+                tangents = false;
+                return;
+            }
+            computeTangents(scene.mesh, scene.tangents);
+            setMesh();
+        }
+        say(fmt::format("{}: tangents and binormals {}", prefix, onOff(tangents)));
+    }
+    // Tangent-space effects either move the light into tangent space per vertex (the article) or, with
+    // PER_PIXEL_TBN, bring the map's normal out per pixel instead.
+    void toggleLightConversion(int, const std::string& prefix) {
+        if (!declares(effect, kPerPixelFrame)) {
+            say(fmt::format("{}: effect {} has no light-to-tangent-space switch", prefix, effect));
+            return;
+        }
+        std::set<std::string> next = features;
+        const bool perVertex = next.count(kPerPixelFrame) > 0;
+        if (perVertex) {
+            next.erase(kPerPixelFrame);
+            next.erase(kMikkTSpace);  // the exact decode needs the per-pixel frame
+        } else {
+            next.insert(kPerPixelFrame);
+        }
+        useEffect(effect, &next);
+        features = renderer->features();
+        say(fmt::format("{}: light to tangent space {} ({} {})", prefix, perVertex ? "per vertex" : "off, per-pixel frame",
+                        kPerPixelFrame, onOff(!perVertex)));
+    }
+    // The exact MikkTSpace decode against the renormalised per-pixel frame, on the same map.
+    void toggleMikkTSpace(int, const std::string& prefix) {
+        if (!declares(effect, kMikkTSpace)) {
+            say(fmt::format("{}: effect {} has no MikkTSpace decode (the per-pixel frame effects have)", prefix, effect));
+            return;
+        }
+        std::set<std::string> next = features;
+        const bool on = next.count(kMikkTSpace) == 0;
+        if (on) {
+            next.insert(kMikkTSpace);
+            if (declares(effect, kPerPixelFrame)) next.insert(kPerPixelFrame);  // decoded per pixel only
+        } else {
+            next.erase(kMikkTSpace);
+        }
+        useEffect(effect, &next);
+        features = renderer->features();
+        say(fmt::format("{}: MikkTSpace decode {} ({} {})", prefix, onOff(on), kMikkTSpace, onOff(on)));
+    }
+    void moveLightKey(int key, const std::string& prefix) {
+        const bool horizontal = key == Window::KeyLeft || key == Window::KeyRight;
+        const float step = key == Window::KeyLeft || key == Window::KeyDown ? -10.0f : 10.0f;
+        moveLight(horizontal ? step : 0.0f, horizontal ? 0.0f : step);
+        say(fmt::format("{}: light {}", prefix, keyName(key)));
+    }
+    void toggleFollowLight(int, const std::string& prefix) {
+        followLight = !followLight;
+        if (!followLight) lightWorld = glm::transpose(glm::mat3(camera.view())) * lighting.toLightView;
+        else lighting.toLightView = glm::normalize(glm::mat3(camera.view()) * lightWorld);
+        say(fmt::format("{}: light {}", prefix, followLight ? "follows the viewer" : "fixed in the scene"));
+    }
+    void nextBackground(int, const std::string& prefix) {
+        background = (background + 1) % static_cast<int>(std::size(kBackgrounds));
+        lighting.background = kBackgrounds[background];
+        say(fmt::format("{}: background {:.2f},{:.2f},{:.2f}", prefix, lighting.background.x, lighting.background.y,
+                        lighting.background.z));
+    }
+    void resetView(int, const std::string& prefix) {
+        camera = home;
+        say(prefix + ": view reset");
+    }
+    void openPrompt(int, const std::string& prefix) {
+        prompt.emplace();
+        say(prefix + ": load: type a mesh (.obj, .nmf, ...) or map ([ROLE=]image) path, Enter loads, Esc cancels");
+    }
+    void toggleSplit(int, const std::string& prefix) {
+        split = !split;
+        if (split) display = Display::Lit;  // the split screen shows two lit halves
+        say(fmt::format("{}: split screen {}{}", prefix, onOff(split),
+                        split ? fmt::format(" ({} | {})", options.splitLeft, normalMappedEffect()) : ""));
+    }
+    void requestScreenshot(int, const std::string&) { screenshotRequested = true; }  // the frame loop writes it and says so
+    void toggleOverlay(int, const std::string& prefix) { say(fmt::format("{}: text overlay {}", prefix, onOff(showOverlay = !showOverlay))); }
+    void toggleHelp(int, const std::string& prefix) { say(fmt::format("{}: help {}", prefix, onOff(help = !help))); }
+    void quitKey(int, const std::string& prefix) {
+        say(prefix + ": quit");
+        quit = true;
+        if (window) window->requestClose();
     }
 
     bool showMapFor(const std::string& name) {
@@ -752,11 +757,12 @@ struct Viewer::Impl {
             overlay->text(pad, h - lineHeight + pad, line, ink, scale);
         }
         if (help) {
-            const float tw = static_cast<float>(BitmapFont::textWidth(kHelp) * scale);
-            const float th = static_cast<float>(BitmapFont::textHeight(kHelp) * scale);
+            static const std::string helpText = Viewer::keyHelp();
+            const float tw = static_cast<float>(BitmapFont::textWidth(helpText) * scale);
+            const float th = static_cast<float>(BitmapFont::textHeight(helpText) * scale);
             const float x = std::max(0.0f, (w - tw) / 2), y = std::max(0.0f, (h - th) / 2), pad = 8.0f * scale;
             overlay->rect(x - pad, y - pad, tw + 2 * pad, th + 2 * pad, {0.0f, 0.0f, 0.0f, 0.75f});
-            overlay->text(x, y, kHelp, ink, scale);
+            overlay->text(x, y, helpText, ink, scale);
         }
     }
 
@@ -918,6 +924,23 @@ void Viewer::start(ViewerOptions options, std::future<SceneData>* pending) {
 Viewer::~Viewer() = default;
 
 void Viewer::handleKey(int key) { impl_->handleKey(key); }
+
+std::string Viewer::keyHelp() {
+    constexpr std::size_t kLabelColumn = 9;
+    std::string text;
+    for (const Impl::KeyBinding& binding : Impl::keyBindings()) {
+        std::string row = fmt::format("{:<{}}", binding.label, kLabelColumn);
+        for (const char* c = binding.help; *c; ++c) row += *c == '\n' ? "\n" + std::string(kLabelColumn, ' ') : std::string(1, *c);
+        text += row + "\n";
+    }
+    return text + "\nleft drag: orbit   middle drag: pan\nright drag or wheel: zoom";
+}
+
+std::vector<std::string> Viewer::keyLabels() {
+    std::vector<std::string> labels;
+    for (const Impl::KeyBinding& binding : Impl::keyBindings()) labels.push_back(binding.label);
+    return labels;
+}
 
 void Viewer::handleChar(unsigned codepoint) { impl_->handleChar(codepoint); }
 

@@ -99,6 +99,12 @@ public:
     // scene stays as it was.
     void load(const std::vector<std::string>& paths);
 
+    // The keys, one per line ("w        wireframe"), then the mouse: the help overlay ('h') and
+    // `nmkit view --help` show this text; both come from the table the key handler dispatches on.
+    static std::string keyHelp();
+    // How help names each key of that table ("1-9", "a", ..., "q, esc"), in its order.
+    static std::vector<std::string> keyLabels();
+
 private:
     void start(ViewerOptions options, std::future<SceneData>* pending);
     struct Impl;

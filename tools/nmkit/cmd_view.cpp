@@ -17,11 +17,8 @@ int runView(int argc, char** argv) {
     nm::app::ViewerOptions options;
     nm::ArgParser parser(argv[0],
                          "Show a mesh and its maps in a window (default: the built-in procedural scene).\n"
-                         "Maps are ROLE=IMAGE (roles as effects/*.effect declare them) or IMAGE for the normal-map role.\n"
-                         "Keys: 1-9 effects, a lit/map/vertex-lit, s split, w wireframe, n normals, t tangents,\n"
-                         "b background, c light conversion, m MikkTSpace decode, arrows/f light, r reset,\n"
-                         "l load (type a path), p screenshot, h/F1 help, q/Esc quit.\n"
-                         "Mouse: left drag orbit, middle drag pan, right drag or wheel zoom.");
+                         "Maps are ROLE=IMAGE (roles as effects/*.effect declare them) or IMAGE for the normal-map role.\n\n"
+                         "keys:\n" + nm::app::Viewer::keyHelp());
     parser.positional("MESH", "mesh file (default: the built-in procedural scene)", &meshPath, false);
     for (std::size_t i = 0; i < maps.size(); ++i)
         parser.positional("MAP", "map as ROLE=IMAGE or IMAGE (normal-map)", &maps[i], false);
