@@ -26,7 +26,7 @@
 #include "render/effect.h"
 #include "render/renderer.h"
 #include "render/sh_irradiance.h"
-#include "render/subsurface.h"
+#include "render/prepass.h"
 
 namespace nm::app {
 namespace {
@@ -43,8 +43,6 @@ const glm::vec3 kBackgrounds[] = {render::Lighting{}.background, {0.0f, 0.0f, 0.
 // The tangent-space effects' feature for a per-pixel frame (effects/README.md).
 constexpr const char* kPerPixelFrame = "PER_PIXEL_TBN";
 constexpr const char* kMikkTSpace = "MIKKTSPACE";
-// Made by the subsurface passes each frame, not a map of the scene.
-constexpr const char* kSubsurfaceLight = "subsurface-vertex-light";
 
 enum class Display { Lit, MapView, VertexLit };
 const char* displayName(Display d) {
@@ -203,7 +201,8 @@ struct Viewer::Impl {
     Window* window = nullptr;  // null when offscreen
     std::unique_ptr<render::Renderer> renderer;
     std::unique_ptr<Overlay> overlay;
-    std::unique_ptr<render::SubsurfaceTransfer> subsurface;  // made when the subsurface effect is first drawn
+    std::unique_ptr<render::Prepass> prepass;  // the drawn effect's, made when it is first drawn
+    std::string prepassEffect;                // whose prepass that is
     std::filesystem::path effectsDir = render::defaultEffectsDir();
 
     std::string effect;             // the chosen effect (1..9)
@@ -296,7 +295,7 @@ struct Viewer::Impl {
         const auto variant = desc.featuresForMaterial(roles);
         std::string lacking;
         for (const auto& t : desc.texturesFor(variant))
-            if (!roles.count(t.role) && t.role != kSubsurfaceLight) lacking += (lacking.empty() ? "" : ", ") + t.role;
+            if (!roles.count(t.role) && desc.suppliedByMaterial(t.role)) lacking += (lacking.empty() ? "" : ", ") + t.role;
         for (const auto& anyOf : desc.needs)
             if (std::none_of(anyOf.begin(), anyOf.end(), [&](const std::string& r) { return roles.count(r) > 0; })) {
                 std::string one;
@@ -308,7 +307,7 @@ struct Viewer::Impl {
         const bool readsUvFrames = std::any_of(attributes.begin(), attributes.end(), [](render::Attribute a) {
             return a == render::Attribute::Uv || a == render::Attribute::Tangent || a == render::Attribute::Binormal;
         });
-        if ((readsUvFrames || name == "subsurface") && !scene.mesh.hasUvs())
+        if ((readsUvFrames || desc.prepass) && !scene.mesh.hasUvs())
             return fmt::format("effect '{}' needs uvs, which this mesh lacks", name);
         return {};
     }
@@ -326,7 +325,7 @@ struct Viewer::Impl {
 
     void setMesh() {
         renderer->setMesh(scene.mesh);
-        subsurface.reset();  // its transfer table is per vertex
+        prepass.reset();  // made for the mesh (the subsurface transfer table is per vertex)
         linesDirty = true;
     }
 
@@ -350,10 +349,13 @@ struct Viewer::Impl {
     void draw(const std::string& name, const std::set<std::string>* variant, const glm::ivec4* scissor = nullptr) {
         const auto& gl = context->gl();
         useEffect(name, variant);
-        if (name == "subsurface") {
-            // Its uv-layout light pass runs first, unclipped; it leaves the subsurface variant set.
-            if (!subsurface) subsurface = std::make_unique<render::SubsurfaceTransfer>(*renderer, scene.mesh);
-            render::prepareSubsurface(*renderer, *subsurface, camera, lighting);
+        if (const auto& desc = description(name); desc.prepass) {
+            // It runs first, unclipped, and leaves this effect and variant set.
+            if (!prepass || prepassEffect != name) {
+                prepass = render::makePrepass(desc, *renderer, scene.mesh, scene.name);
+                prepassEffect = name;
+            }
+            prepass->run(camera, lighting);
         }
         renderer->checkInputs();
         if (scissor) {

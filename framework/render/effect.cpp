@@ -176,9 +176,12 @@ private:
             addOrReplace(effect_.textures, {words[1], words[2], line.condition}, [&](const auto& t) { return t.uniform == words[1]; });
         } else if (key == "parameter") {
             declareParameter(line);
+        } else if (key == "prepass") {
+            expectArgs(line, 2, "prepass NAME ROLE");
+            effect_.prepass = EffectDescription::Prepass{words[1], words[2]};
         } else {
             failAt(line, fmt::format("unknown keyword '{}' (expected effect, summary, extends, include, glsl, stage, feature, "
-                                     "attribute, texture, parameter, bind or needs)",
+                                     "attribute, texture, parameter, bind, needs or prepass)",
                                      key));
         }
     }

@@ -18,6 +18,10 @@
 //   parameter UNIFORM float|vec2|vec3|vec4 DEFAULT... [if FEATURE]
 //   bind UNIFORM SEMANTIC [if FEATURE]        the renderer supplies UNIFORM from SEMANTIC (see Semantic)
 //   needs ROLE [ROLE...]                      the material must have at least one of these roles
+//   prepass NAME ROLE                         before each frame the renderer's prepass NAME runs
+//                                             (render/prepass.h) and makes the map ROLE, which no
+//                                             material then supplies; prepasses draw the uv layout,
+//                                             so the mesh needs uvs
 //   extends EFFECT                            first line only: start from EFFECT.effect's declarations;
 //                                             a later feature, stage, texture, parameter or bind line
 //                                             naming what it declares replaces that declaration in place
@@ -28,6 +32,7 @@
 // uLightDirObject and uEyePosObject to their semantics. Unknown keywords are errors.
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -96,6 +101,13 @@ struct EffectDescription {
     std::vector<Parameter> parameters;
     std::vector<Binding> bindings;
     std::vector<std::vector<std::string>> needs;  // each: one of these roles
+    struct Prepass {
+        std::string name, makesRole;
+    };
+    std::optional<Prepass> prepass;
+
+    // Whether the material must supply the map `role` (a prepass's own map it need not).
+    bool suppliedByMaterial(const std::string& role) const { return !prepass || prepass->makesRole != role; }
 
     // The features on by default, or those in `requested` (throws naming unknown features).
     std::set<std::string> resolveFeatures(const std::set<std::string>* requested = nullptr) const;

@@ -125,3 +125,18 @@ TEST(EffectExtends, TheShippedTangentSpaceEffectsDifferOnlyInTheirFeatures) {
         }
     }
 }
+
+// A prepass is declared, not special-cased: its map is the effect's own, and a material need not supply it.
+TEST(EffectPrepass, TheSubsurfaceEffectDeclaresItsPassAndItsMap) {
+    const auto e = nm::render::loadEffect(nm::render::defaultEffectsDir(), "subsurface");
+    ASSERT_TRUE(e.prepass.has_value());
+    EXPECT_EQ(e.prepass->name, "subsurface");
+    EXPECT_EQ(e.prepass->makesRole, "subsurface-vertex-light");
+    EXPECT_FALSE(e.suppliedByMaterial("subsurface-vertex-light"));
+    EXPECT_TRUE(e.suppliedByMaterial("normal-map"));
+    EXPECT_FALSE(nm::render::loadEffect(nm::render::defaultEffectsDir(), "occlusion").prepass.has_value());
+    const auto dir = nm::test::scratchDir();
+    writeParent(dir);
+    writeText(dir / "p.effect", "extends parent\nprepass\n");
+    EXPECT_NE(errorOf(dir / "p.effect").find("p.effect:2: expected 'prepass NAME ROLE'"), std::string::npos) << errorOf(dir / "p.effect");
+}

@@ -17,7 +17,7 @@
 #include "io/mesh_io.h"
 #include "render/renderer.h"
 #include "render/scene.h"
-#include "render/subsurface.h"
+#include "render/prepass.h"
 
 namespace {
 
@@ -178,7 +178,7 @@ int renderWith(RenderOptions& o) {
     const auto effect = nm::render::loadEffect(nm::render::defaultEffectsDir(), effectName);
     const auto roles = materialRoles(scene);
     for (const auto& t : effect.texturesFor(effect.featuresForMaterial(roles)))
-        if (!roles.count(t.role) && t.role != "subsurface-vertex-light")  // the subsurface passes make it
+        if (!roles.count(t.role) && effect.suppliedByMaterial(t.role))
             throw nm::Error(fmt::format("effect '{}' needs {}: pass {}", effectName, describeRole(t.role), optionFor(t.role)));
     for (const auto& anyOf : effect.needs)
         if (std::none_of(anyOf.begin(), anyOf.end(), [&](const auto& r) { return roles.count(r) > 0; }))
@@ -205,13 +205,7 @@ int renderWith(RenderOptions& o) {
     const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
     const auto camera = nm::render::Camera::fit(scene.mesh, aspect, o.yaw.value_or(scene.defaultYawDeg),
                                                 o.pitch.value_or(scene.defaultPitchDeg));
-    if (effectName == "subsurface") {
-        if (!scene.mesh.hasUvs())
-            throw nm::Error(fmt::format("{}: effect 'subsurface' draws the mesh into its uv layout, and the mesh has no uvs",
-                                        scene.name));
-        const nm::render::SubsurfaceTransfer transfer(renderer, scene.mesh);
-        nm::render::prepareSubsurface(renderer, transfer, camera, o.lighting);
-    }
+    if (effect.prepass) nm::render::makePrepass(effect, renderer, scene.mesh, scene.name)->run(camera, o.lighting);
     try {
         renderer.checkInputs();
     } catch (const nm::Error& e) {

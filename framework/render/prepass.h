@@ -1,0 +1,30 @@
+#pragma once
+// Work an effect declares with 'prepass NAME ROLE' (render/effect.h): run before each frame that
+// effect draws, it makes the map ROLE. The viewer and `nmkit render` run whatever the effect declares;
+// neither knows any effect by name.
+#include <memory>
+#include <string>
+
+#include "core/mesh.h"
+#include "render/effect.h"
+
+namespace nm::render {
+
+class Renderer;
+struct Camera;
+struct Lighting;
+
+class Prepass {
+public:
+    virtual ~Prepass() = default;
+    // Draws what the prepass needs and sets its map on the renderer; leaves the effect that declared
+    // it current, in the variant it had.
+    virtual void run(const Camera& camera, const Lighting& lighting) = 0;
+};
+
+// The prepass `effect` declares, for `mesh` (the renderer's mesh; the prepass keeps a reference to
+// `renderer` only). Throws nm::Error naming `meshName` when the mesh has no uvs, or an unknown prepass.
+std::unique_ptr<Prepass> makePrepass(const EffectDescription& effect, Renderer& renderer, const Mesh& mesh,
+                                     const std::string& meshName);
+
+}  // namespace nm::render
