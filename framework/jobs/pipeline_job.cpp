@@ -1,0 +1,155 @@
+#include "jobs/pipeline_job.h"
+
+#include <chrono>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "bake/baker.h"
+#include "core/error.h"
+#include "geometry/low_poly_candidates.h"
+#include "geometry/mikktspace_tangents.h"
+#include "io/gltf.h"
+#include "io/image.h"
+#include "io/mesh_io.h"
+
+namespace nm::jobs {
+namespace {
+
+constexpr int kDefaultBentRays = 261;
+
+// Wall time per stage, reported as each ends.
+class StageClock {
+public:
+    StageClock(const PipelineJob& job, PipelineReport& report) : job_(job), report_(report) {}
+    void done(const std::string& name, const std::string& detail) {
+        const auto now = std::chrono::steady_clock::now();
+        const double seconds = std::chrono::duration<double>(now - last_).count();
+        last_ = now;
+        report_.stageSeconds.emplace_back(name, seconds);
+        if (job_.stageDone) job_.stageDone(name, seconds, detail);
+    }
+
+private:
+    const PipelineJob& job_;
+    PipelineReport& report_;
+    std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+std::filesystem::path beside(const std::filesystem::path& asset, const std::string& suffix) {
+    return asset.parent_path() / (asset.stem().string() + suffix);
+}
+
+// The candidate triangle budgets for the calibration: doublings below the high-poly count.
+std::vector<std::size_t> budgetsBelow(std::size_t highTriangles) {
+    std::vector<std::size_t> out;
+    for (std::size_t t = 500; t <= 16000 && t * 2 <= highTriangles; t *= 2) out.push_back(t);
+    if (out.empty()) out.push_back(std::max<std::size_t>(4, highTriangles / 2));
+    return out;
+}
+
+bake::Settings bakeSettings(const PipelineJob& job) {
+    bake::Settings settings;
+    settings.width = settings.height = job.unwrap.size;
+    settings.space = bake::Space::Tangent;
+    settings.tangents = TangentConvention::MikkTSpace;  // the exact inverse of the glTF (MikkTSpace) decode
+    settings.occlusionRays = job.occlusionRays;
+    settings.bentRays = job.bent ? (job.occlusionRays > 0 ? job.occlusionRays : kDefaultBentRays) : 0;
+    settings.dilate = std::max(2, job.unwrap.padding);
+    settings.threads = job.threads;
+    return settings;
+}
+
+// Map files beside the asset; the glTF refers to them by name.
+GltfMaterialMaps writeMaps(const std::filesystem::path& asset, const bake::Maps& maps, const bake::Settings& settings) {
+    GltfMaterialMaps material;
+    const std::filesystem::path normalPath = beside(asset, "_normal.png");
+    writeImage(normalPath, bake::encodeVectors(maps.normals, maps.coverage, glm::vec3(0.5f, 0.5f, 1.0f)));
+    material.normalTexture = normalPath.filename().string();
+    if (settings.occlusionRays > 0) {
+        const std::filesystem::path occlusionPath = beside(asset, "_occlusion.png");
+        writeImage(occlusionPath, maps.occlusion);  // grey: glTF reads occlusion from R
+        material.occlusionTexture = occlusionPath.filename().string();
+    }
+    if (settings.bentRays > 0)  // glTF has no bent-normal slot: the map sits beside the asset
+        writeImage(beside(asset, "_bent.png"), bake::encodeVectors(maps.bentNormals, maps.coverage, glm::vec3(0.5f, 0.5f, 1.0f)));
+    return material;
+}
+
+}  // namespace
+
+PipelineReport runPipeline(const PipelineJob& job) {
+    PipelineReport report;
+    StageClock stages(job, report);
+    const Mesh high = readMesh(job.input);
+    stages.done("read", fmt::format("{}: {} triangles", job.input.string(), high.triangleCount()));
+
+    UnwrapOptions unwrap = job.unwrap;
+    bake::Settings settings = bakeSettings(job);
+    LowPolyCandidates candidates(high, job.simplify, unwrap);
+    std::shared_ptr<const Mesh> lowPtr;
+    std::unique_ptr<bake::PreparedHigh> prepared;
+    std::size_t budget = job.simplify.targetTriangles;
+    if (job.targetDegrees != 0.0) {
+        prepared = std::make_unique<bake::PreparedHigh>(high);
+        bake::CalibrationOptions options;
+        options.targetDegrees = job.targetDegrees;
+        options.targetOcclusionRmse = job.targetOcclusionRmse;
+        options.chooseRays = job.chooseRays;
+        options.error.points = job.calibrationPoints;
+        options.triangles = job.trianglesGiven ? std::vector<std::size_t>{job.simplify.targetTriangles} : budgetsBelow(high.triangleCount());
+        if (job.sizeGiven) options.sizes = {unwrap.size};
+        else options.sizes = {128, 256, 512, 1024, 2048};
+        const bake::Calibration& c = report.calibration.emplace(bake::calibrate(*prepared, std::ref(candidates), settings, options));
+        if (job.note) job.note(c.report);
+        lowPtr = c.chosenLow;
+        unwrap.size = settings.width = settings.height = c.chosen.size;
+        settings.samples = c.chosen.samples;
+        if (job.chooseRays) {
+            if (settings.occlusionRays > 0) settings.occlusionRays = c.chosenRays;
+            if (settings.bentRays > 0) settings.bentRays = c.chosenRays;
+        }
+        budget = c.chosen.budget;
+        stages.done("calibrate", fmt::format("{} candidates, chose {} triangles, {}^2, {} samples/texel{}", c.candidates.size(),
+                                             c.chosen.triangles, c.chosen.size, c.chosen.samples,
+                                             job.chooseRays ? fmt::format(", {} rays", c.chosenRays) : ""));
+    }
+    // With a calibration these ran inside it (its time); the lines say what was kept.
+    const SimplifyResult& simple = candidates.simplified(budget);
+    stages.done("simplify", fmt::format("{} -> {} triangles, geometric error {:.3g}", high.triangleCount(),
+                                        simple.mesh.triangleCount(), simple.absoluteError));
+    if (!lowPtr) {
+        UnwrapResult atlas = nm::unwrap(simple.mesh, unwrap);
+        auto made = std::make_shared<Mesh>(std::move(atlas.mesh));
+        stages.done("unwrap", fmt::format("{} charts, utilisation {:.3f} at {}^2, L2 stretch {:.3f}", atlas.quality.charts,
+                                          atlas.quality.utilisation, unwrap.size, atlas.quality.l2Stretch));
+        computeMikkTSpaceTangents(*made);
+        lowPtr = made;
+    } else {
+        const AtlasQuality q = measureAtlas(*lowPtr, unwrap.size);
+        stages.done("unwrap", fmt::format("{} charts, utilisation {:.3f} at {}^2, L2 stretch {:.3f}", q.charts, q.utilisation,
+                                          unwrap.size, q.l2Stretch));
+    }
+    stages.done("tangents", fmt::format("MikkTSpace, {} vertices", lowPtr->vertexCount()));
+    const Mesh& low = *lowPtr;
+
+    bake::Stats stats;
+    const bake::Maps maps = prepared ? bake::bake(low, *prepared, settings, &stats) : bake::bake(low, high, settings, &stats);
+    stages.done("bake", fmt::format("{} texels, {} hits, {} misses, {} occlusion rays", stats.coveredTexels, stats.hits,
+                                    stats.misses, stats.occlusionRays));
+    if (prepared) {
+        // The maps are written as 8-bit PNGs.
+        const bake::AssetError& e = *(report.calibration->finalCheck =
+                                          bake::checkFinishedAsset(*prepared, low, maps, settings.space, settings.tangents, 255));
+        stages.done("check", fmt::format("the finished asset at {} other points: mean {:.3f} deg, p95 {:.2f} deg (target {:.3g})",
+                                         e.points, e.meanDegrees, e.p95Degrees, job.targetDegrees));
+    }
+    const GltfMaterialMaps material = writeMaps(job.asset, maps, settings);
+    const std::string folder = job.asset.parent_path().string();
+    stages.done("maps", folder.empty() ? "written" : "written to " + folder);
+    writeGltf(job.asset, low, material);
+    stages.done("export", job.asset.string());
+    return report;
+}
+
+}  // namespace nm::jobs
