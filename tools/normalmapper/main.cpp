@@ -240,22 +240,9 @@ void printProgress(double fraction) {
     std::fflush(stderr);
 }
 
-int run(int argc, char** argv) {
-    if (argc < 3) {
-        std::fputs(kUsage, stdout);
-        std::fputs(kHelp, stdout);
-        return argc < 2 ? 1 : 0;
-    }
-    const Options o = parseArguments(argc, argv);
+// ATI's letters as bake settings: cutoff, edge copy, space, samples, hit rules, dilation, rays.
+nm::bake::Settings settingsFor(const Options& o) {
     const std::string& f = o.flags;
-    const bool quiet = has(f, 'q') || has(f, 'Q'), silent = has(f, 'Q');
-
-    nm::Mesh low = nm::readMesh(o.low);
-    nm::validate(low, o.low);
-    if (!low.hasUvs()) nm::fail(o.low, "the low-res model has no texture coordinates");
-    nm::Mesh high = nm::readMesh(o.high);
-    nm::validate(high, o.high);
-
     nm::bake::Settings s;
     s.width = o.width;
     s.height = o.height;
@@ -305,33 +292,44 @@ int run(int argc, char** argv) {
     if (has(f, 'R')) rays = 149;
     if (has(f, 'o')) rays = 261;
     if (has(f, 'O') || has(f, 'N')) rays = 581;
-    const bool occlusion = has(f, 'r') || has(f, 'R') || has(f, 'o') || has(f, 'O');
-    const bool bent = has(f, 'n') || has(f, 'N');
-    if (occlusion) s.occlusionRays = rays;
-    if (bent) s.bentRays = rays;
+    if (has(f, 'r') || has(f, 'R') || has(f, 'o') || has(f, 'O')) s.occlusionRays = rays;
+    if (has(f, 'n') || has(f, 'N')) s.bentRays = rays;
+    return s;
+}
 
-    if (s.space == nm::bake::Space::Tangent) computeAtiFrames(low);
-    const std::vector<glm::vec2> atiUvs = low.uvs;
+// The high-res normal bent by the height map's slopes through the high-res model's own frames.
+void perturbByHeightMap(const Options& o, nm::Mesh& high, BumpMap& bump, nm::bake::Settings& s) {
+    if (!high.hasUvs()) nm::fail(o.high, "the high-res model has no texture coordinates for the height map");
+    bump = bumpFromHeights(nm::readImage(o.heightMap), o.heightScale);
+    computeAtiFrames(high);
+    s.perturbHighNormal = [&high, &bump](std::uint32_t tri, const glm::vec3& b, const glm::vec3& normal) {
+        const std::uint32_t* i = &high.indices[3 * tri];
+        const glm::vec2 uv = b.x * high.uvs[i[0]] + b.y * high.uvs[i[1]] + b.z * high.uvs[i[2]];
+        const glm::vec3 t = b.x * glm::vec3(high.tangents[i[0]]) + b.y * glm::vec3(high.tangents[i[1]]) +
+                            b.z * glm::vec3(high.tangents[i[2]]);
+        const glm::vec3 bn = b.x * high.binormals[i[0]] + b.y * high.binormals[i[1]] + b.z * high.binormals[i[2]];
+        const glm::vec3 m = bump.fetch(uv.x, uv.y);
+        return m.x * t + m.y * bn + m.z * normal;
+    };
+}
 
-    BumpMap bump;
-    if (!o.heightMap.empty()) {
-        if (!high.hasUvs()) nm::fail(o.high, "the high-res model has no texture coordinates for the height map");
-        bump = bumpFromHeights(nm::readImage(o.heightMap), o.heightScale);
-        computeAtiFrames(high);
-        s.perturbHighNormal = [&](std::uint32_t tri, const glm::vec3& b, const glm::vec3& normal) {
-            const std::uint32_t* i = &high.indices[3 * tri];
-            const glm::vec2 uv = b.x * high.uvs[i[0]] + b.y * high.uvs[i[1]] + b.z * high.uvs[i[2]];
-            const glm::vec3 t = b.x * glm::vec3(high.tangents[i[0]]) + b.y * glm::vec3(high.tangents[i[1]]) +
-                                b.z * glm::vec3(high.tangents[i[2]]);
-            const glm::vec3 bn = b.x * high.binormals[i[0]] + b.y * high.binormals[i[1]] + b.z * high.binormals[i[2]];
-            const glm::vec3 m = bump.fetch(uv.x, uv.y);
-            return m.x * t + m.y * bn + m.z * normal;
-        };
-    }
-    if (!quiet && isatty(fileno(stderr))) s.progress = printProgress;
+// ATI puts texel x at u * (Width - 1): the low-res uvs moved so the core's centres land there. (A
+// one-texel side keeps its uvs: ATI's rule would collapse them all onto one point.)
+void placeUvsForAti(const std::vector<glm::vec2>& atiUvs, int width, int height, nm::Mesh& low) {
+    const glm::vec2 size(width, height);
+    const glm::vec2 span(width > 1 ? width - 1 : 1, height > 1 ? height - 1 : 1);
+    const glm::vec2 shift(width > 1 ? 0.5f : 0.0f, height > 1 ? 0.5f : 0.0f);
+    for (std::size_t i = 0; i < low.uvs.size(); ++i)
+        low.uvs[i] = (atiUvs[i] * span + shift) / glm::vec2(width > 1 ? size.x : 1.0f, height > 1 ? size.y : 1.0f);
+}
 
+// The map and, with m / M, its mip chain down to 1x1 (re-baked per level, or 2x2 box filtered).
+void bakeLevels(const Options& o, nm::Mesh& low, const nm::Mesh& high, nm::bake::Settings& s) {
+    const std::string& f = o.flags;
+    const bool silent = has(f, 'Q'), bent = s.bentRays > 0, occlusion = s.occlusionRays > 0;
     const bool sixteen = has(f, 'h') || has(f, 'H') || has(f, 'i');
     const bool recastMips = has(f, 'm'), boxMips = has(f, 'M');
+    const std::vector<glm::vec2> atiUvs = low.uvs;
     std::filesystem::path out = o.output;
     if (sixteen) out.replace_extension(".png");
     nm::bake::Stats stats;
@@ -339,13 +337,7 @@ int run(int argc, char** argv) {
     int width = o.width, height = o.height;
     for (int level = 0;; ++level) {
         if (level == 0 || recastMips) {
-            // ATI puts texel x at u * (Width - 1): move the low-res uvs so the core's centres land there.
-            // (A one-texel side keeps its uvs: ATI's rule would collapse them all onto one point.)
-            const glm::vec2 size(width, height);
-            const glm::vec2 span(width > 1 ? width - 1 : 1, height > 1 ? height - 1 : 1);
-            const glm::vec2 shift(width > 1 ? 0.5f : 0.0f, height > 1 ? 0.5f : 0.0f);
-            for (std::size_t i = 0; i < low.uvs.size(); ++i)
-                low.uvs[i] = (atiUvs[i] * span + shift) / glm::vec2(width > 1 ? size.x : 1.0f, height > 1 ? size.y : 1.0f);
+            placeUvsForAti(atiUvs, width, height, low);
             s.width = width;
             s.height = height;
             s.displacement = has(f, 'y') && level == 0;
@@ -376,6 +368,27 @@ int run(int argc, char** argv) {
         width = std::max(1, width / 2);
         height = std::max(1, height / 2);
     }
+}
+
+int run(int argc, char** argv) {
+    if (argc < 3) {
+        std::fputs(kUsage, stdout);
+        std::fputs(kHelp, stdout);
+        return argc < 2 ? 1 : 0;
+    }
+    const Options o = parseArguments(argc, argv);
+    nm::Mesh low = nm::readMesh(o.low);
+    nm::validate(low, o.low);
+    if (!low.hasUvs()) nm::fail(o.low, "the low-res model has no texture coordinates");
+    nm::Mesh high = nm::readMesh(o.high);
+    nm::validate(high, o.high);
+    nm::bake::Settings s = settingsFor(o);
+    if (s.space == nm::bake::Space::Tangent) computeAtiFrames(low);
+    BumpMap bump;
+    if (!o.heightMap.empty()) perturbByHeightMap(o, high, bump, s);
+    const bool quiet = has(o.flags, 'q') || has(o.flags, 'Q');
+    if (!quiet && isatty(fileno(stderr))) s.progress = printProgress;
+    bakeLevels(o, low, high, s);
     return 0;
 }
 
