@@ -341,180 +341,196 @@ AssetError checkFinishedAsset(const PreparedHigh& high, const Mesh& low, const M
 
 namespace {
 
-Calibration calibrateOnThisArena(const PreparedHigh& high, const LowPolyMaker& makeLow, const Settings& settings,
-                                 const CalibrationOptions& options) {
-    const auto start = std::chrono::steady_clock::now();
-    if (!(options.targetDegrees > 0.0) || !std::isfinite(options.targetDegrees))
-        throw Error(fmt::format("--target-error: {} degrees is not a positive number", options.targetDegrees));
-    if (options.sizes.empty() || options.samples.empty()) throw Error("calibration: no candidate map sizes or sample counts");
-    const bool wantRays = options.chooseRays && (settings.occlusionRays > 0 || settings.bentRays > 0);
-    if (wantRays && (options.rays.empty() || !(options.targetOcclusionRmse > 0.0)))
-        throw Error("calibration: occlusion rays need candidate counts and a positive --target-occlusion-error");
+// One calibration run: the candidate layouts it has made, their error probes, and the one sized layout
+// it keeps at a time.
+class Calibrator {
+public:
+    Calibrator(const PreparedHigh& high, const LowPolyMaker& makeLow, const Settings& settings, const CalibrationOptions& options)
+        : high_(high), makeLow_(makeLow), settings_(settings), options_(options) {}
 
-    Calibration result;
-    // The cost of a triangle budget comes from its mesh at the first size: a layout packed for another
-    // size may split a few more seam vertices, which the estimate ignores.
-    const std::vector<std::size_t> budgets = options.triangles.empty() ? std::vector<std::size_t>{0} : options.triangles;
-    std::map<std::pair<std::size_t, int>, std::shared_ptr<const Mesh>> lows;
-    std::map<const Mesh*, ErrorProbe> probes;
-    // One layout at a time: a 2048^2 raster is 80 MB, and a candidate's sample counts come one after another.
-    std::pair<const Mesh*, int> layoutKey{nullptr, 0};
-    SizedLayout layout;
-    auto layoutOf = [&](const Mesh& low, const ErrorProbe& probe, int size) -> const SizedLayout& {
-        if (layoutKey != std::make_pair(&low, size)) {
-            layout = layoutFor(low, probe, size, settings.conservative);
-            layoutKey = {&low, size};
-        }
-        return layout;
-    };
-    auto lowFor = [&](std::size_t budget, int size) {
-        auto& slot = lows[{budget, size}];
-        if (!slot) {
-            slot = makeLow(budget, size);
-            if (!slot || !slot->hasUvs()) throw Error("calibration: the low-poly mesh has no uvs");
-        }
-        return slot;
-    };
+    Calibration run() {
+        const auto start = std::chrono::steady_clock::now();
+        checkOptions();
+        Calibration result;
+        const std::vector<Pending> pending = cheapestFirst();
+        result.report = fmt::format(
+            "calibration: {} points on the high-poly surface; error = angle between its normal and the asset's "
+            "(bilinear map, {}), target {:.3g} deg on the 95% upper bound of the mean\n",
+            options_.error.points,
+            options_.error.quantisationLevels == 255 ? "8-bit" : options_.error.quantisationLevels == 65535 ? "16-bit" : "float",
+            options_.targetDegrees);
+        measureUntilReached(pending, result);
+        const Candidate& c = result.chosen;
+        std::string decision =
+            result.reached
+                ? fmt::format("chose {}: the cheapest of {} candidates (least GPU memory, {}, then fewest bake rays) whose error "
+                              "bound {:.3f} deg is under {:.3g} deg",
+                              describe(c), pending.size(), megabytes(c.gpuBytes), c.error.upperDegrees, options_.targetDegrees)
+                : fmt::format("target {:.3g} deg NOT reached by any of the {} candidates; chose the lowest error: {} ({:.3f} deg, "
+                              "bound {:.3f}, {} GPU)",
+                              options_.targetDegrees, pending.size(), describe(c), c.error.meanDegrees, c.error.upperDegrees,
+                              megabytes(c.gpuBytes));
+        if (wantRays()) decision += chooseRays(result);
+        result.seconds = seconds(start);
+        result.report += decision + fmt::format(" (calibration {:.2f} s)\n", result.seconds);
+        return result;
+    }
+
+private:
     struct Pending {
         std::size_t budget;
         Candidate c;
     };
-    std::vector<Pending> pending;
-    for (std::size_t budget : budgets) {
-        const auto first = lowFor(budget, options.sizes.front());
-        for (int size : options.sizes)
-            for (int samples : options.samples) {
-                Candidate c;
-                c.budget = budget;
-                c.triangles = first->triangleCount();
-                c.size = size;
-                c.samples = samples;
-                c.gpuBytes = gpuBytes(first->triangleCount(), first->vertexCount(), size, settings);
-                pending.push_back({budget, c});
-            }
-    }
-    // Cheapest first: GPU bytes, then bake rays (more samples cost more rays at the same layout).
-    std::stable_sort(pending.begin(), pending.end(), [](const Pending& a, const Pending& b) {
-        if (a.c.gpuBytes != b.c.gpuBytes) return a.c.gpuBytes < b.c.gpuBytes;
-        if (a.c.triangles != b.c.triangles) return a.c.triangles < b.c.triangles;
-        if (a.c.size != b.c.size) return a.c.size < b.c.size;
-        return a.c.samples < b.c.samples;
-    });
-    result.report = fmt::format(
-        "calibration: {} points on the high-poly surface; error = angle between its normal and the asset's "
-        "(bilinear map, {}), target {:.3g} deg on the 95% upper bound of the mean\n",
-        options.error.points,
-        options.error.quantisationLevels == 255 ? "8-bit" : options.error.quantisationLevels == 65535 ? "16-bit" : "float",
-        options.targetDegrees);
 
-    std::size_t best = 0;
-    std::shared_ptr<const Mesh> bestLow;
-    for (Pending& p : pending) {
-        const auto t0 = std::chrono::steady_clock::now();
-        Candidate& c = p.c;
-        const std::shared_ptr<const Mesh> low = lowFor(p.budget, c.size);
-        auto probe = probes.find(low.get());
-        if (probe == probes.end()) probe = probes.emplace(low.get(), probeLowPoly(high.mesh(), *low, options.error)).first;
-        const SizedLayout& sized = layoutOf(*low, probe->second, c.size);
-        Settings s = settings;
-        s.width = s.height = c.size;
-        s.samples = c.samples;
-        s.sampleOffsets.clear();
-        s.occlusionRays = s.bentRays = 0;
-        s.displacement = false;
-        s.progress = nullptr;
-        const Maps maps = bakeTexels(*low, high, s, sized.raster, sized.texels);
-        c.error = measureWith(*low, probe->second, c.size, c.size, s.space, s.tangents, options.error.quantisationLevels,
-                              [&](glm::ivec2 t, glm::vec3& out) { return sparseFetch(sized, maps, s.dilate, t, out); });
-        c.bakeRays = sized.coveredTexels * static_cast<std::uint64_t>(c.samples) * 2;
-        c.seconds = seconds(t0);
-        result.candidates.push_back(c);
-        result.report += fmt::format("  {:<40} mean {:6.3f} deg (upper {:6.3f}, p95 {:6.2f}, gaps {:4.1f}%)  GPU {:>9}  bake {:>6.1f} M rays  {:5.0f} ms\n",
-                                     describe(c), c.error.meanDegrees, c.error.upperDegrees, c.error.p95Degrees,
-                                     100.0 * c.error.gapFraction, megabytes(c.gpuBytes), static_cast<double>(c.bakeRays) / 1e6,
-                                     c.seconds * 1e3);
-        if (result.candidates.size() == 1 || c.error.upperDegrees < result.candidates[best].error.upperDegrees) {
-            best = result.candidates.size() - 1;
-            bestLow = low;
-        }
-        if (c.error.upperDegrees < options.targetDegrees) {
-            result.reached = true;
-            best = result.candidates.size() - 1;
-            bestLow = low;
-            break;
-        }
-    }
-    result.chosen = result.candidates[best];
-    result.chosenLow = bestLow;
-    const Candidate& c = result.chosen;
-    std::string decision =
-        result.reached
-            ? fmt::format("chose {}: the cheapest of {} candidates (least GPU memory, {}, then fewest bake rays) whose error "
-                          "bound {:.3f} deg is under {:.3g} deg",
-                          describe(c), pending.size(), megabytes(c.gpuBytes), c.error.upperDegrees, options.targetDegrees)
-            : fmt::format("target {:.3g} deg NOT reached by any of the {} candidates; chose the lowest error: {} ({:.3f} deg, "
-                          "bound {:.3f}, {} GPU)",
-                          options.targetDegrees, pending.size(), describe(c), c.error.meanDegrees, c.error.upperDegrees,
-                          megabytes(c.gpuBytes));
+    bool wantRays() const { return options_.chooseRays && (settings_.occlusionRays > 0 || settings_.bentRays > 0); }
 
-    if (wantRays) {
-        // The chosen layout's texels under the first probe points: occlusion and bent normals are per texel,
-        // so these equal the full bake's; each count against a reference of many more rays.
-        const Mesh& low = *result.chosenLow;
-        const ErrorProbe& probe = probes.at(result.chosenLow.get());
-        const SizedLayout& chosenLayout = layoutOf(low, probe, c.size);
-        std::vector<glm::ivec2> texels;
-        std::unordered_map<std::uint64_t, bool> seen;
-        for (std::size_t p = 0; p < probe.truth.size() && static_cast<int>(texels.size()) < options.rayTexels; ++p) {
-            if (probe.lowTriangle[p] < 0) continue;
-            const Taps taps = tapsAt(low, probe.lowTriangle[p], probe.lowBarycentrics[p], c.size, c.size);
-            const glm::ivec2 t = taps.texel[0];
-            if (chosenLayout.raster.at(t.x, t.y).triangle >= 0 && seen.emplace(key(t), true).second) texels.push_back(t);
+    void checkOptions() const {
+        if (!(options_.targetDegrees > 0.0) || !std::isfinite(options_.targetDegrees))
+            throw Error(fmt::format("--target-error: {} degrees is not a positive number", options_.targetDegrees));
+        if (options_.sizes.empty() || options_.samples.empty()) throw Error("calibration: no candidate map sizes or sample counts");
+        if (wantRays() && (options_.rays.empty() || !(options_.targetOcclusionRmse > 0.0)))
+            throw Error("calibration: occlusion rays need candidate counts and a positive --target-occlusion-error");
+    }
+
+    std::shared_ptr<const Mesh> lowFor(std::size_t budget, int size) {
+        auto& slot = lows_[{budget, size}];
+        if (!slot) {
+            slot = makeLow_(budget, size);
+            if (!slot || !slot->hasUvs()) throw Error("calibration: the low-poly mesh has no uvs");
         }
-        auto bakeWith = [&](int rays) {
-            Settings s = settings;
+        return slot;
+    }
+
+    const ErrorProbe& probeFor(const Mesh& low) {
+        auto probe = probes_.find(&low);
+        if (probe == probes_.end()) probe = probes_.emplace(&low, probeLowPoly(high_.mesh(), low, options_.error)).first;
+        return probe->second;
+    }
+
+    // One layout at a time: a 2048^2 raster is 80 MB, and a candidate's sample counts come one after another.
+    const SizedLayout& layoutOf(const Mesh& low, const ErrorProbe& probe, int size) {
+        if (layoutKey_ != std::make_pair(&low, size)) {
+            layout_ = layoutFor(low, probe, size, settings_.conservative);
+            layoutKey_ = {&low, size};
+        }
+        return layout_;
+    }
+
+    // Every budget x size x samples, cheapest first: GPU bytes, then bake rays (more samples cost more
+    // rays at the same layout). The cost of a budget comes from its mesh at the first size: a layout
+    // packed for another size may split a few more seam vertices, which the estimate ignores.
+    std::vector<Pending> cheapestFirst() {
+        const std::vector<std::size_t> budgets = options_.triangles.empty() ? std::vector<std::size_t>{0} : options_.triangles;
+        std::vector<Pending> pending;
+        for (std::size_t budget : budgets) {
+            const auto first = lowFor(budget, options_.sizes.front());
+            for (int size : options_.sizes)
+                for (int samples : options_.samples) {
+                    Candidate c;
+                    c.budget = budget;
+                    c.triangles = first->triangleCount();
+                    c.size = size;
+                    c.samples = samples;
+                    c.gpuBytes = gpuBytes(first->triangleCount(), first->vertexCount(), size, settings_);
+                    pending.push_back({budget, c});
+                }
+        }
+        std::stable_sort(pending.begin(), pending.end(), [](const Pending& a, const Pending& b) {
+            if (a.c.gpuBytes != b.c.gpuBytes) return a.c.gpuBytes < b.c.gpuBytes;
+            if (a.c.triangles != b.c.triangles) return a.c.triangles < b.c.triangles;
+            if (a.c.size != b.c.size) return a.c.size < b.c.size;
+            return a.c.samples < b.c.samples;
+        });
+        return pending;
+    }
+
+    // Sparse bakes of the candidates in order until one's error bound is under the target; without one,
+    // the lowest error.
+    void measureUntilReached(const std::vector<Pending>& pending, Calibration& result) {
+        std::size_t best = 0;
+        std::shared_ptr<const Mesh> bestLow;
+        for (const Pending& p : pending) {
+            const auto t0 = std::chrono::steady_clock::now();
+            Candidate c = p.c;
+            const std::shared_ptr<const Mesh> low = lowFor(p.budget, c.size);
+            const ErrorProbe& probe = probeFor(*low);
+            const SizedLayout& sized = layoutOf(*low, probe, c.size);
+            Settings s = settings_;
             s.width = s.height = c.size;
             s.samples = c.samples;
             s.sampleOffsets.clear();
-            s.occlusionRays = settings.occlusionRays > 0 ? rays : 0;
-            s.bentRays = settings.bentRays > 0 ? rays : 0;
+            s.occlusionRays = s.bentRays = 0;
             s.displacement = false;
             s.progress = nullptr;
-            return bakeTexels(low, high, s, chosenLayout.raster, texels);
+            const Maps maps = bakeTexels(*low, high_, s, sized.raster, sized.texels);
+            c.error = measureWith(*low, probe, c.size, c.size, s.space, s.tangents, options_.error.quantisationLevels,
+                                  [&](glm::ivec2 t, glm::vec3& out) { return sparseFetch(sized, maps, s.dilate, t, out); });
+            c.bakeRays = sized.coveredTexels * static_cast<std::uint64_t>(c.samples) * 2;
+            c.seconds = seconds(t0);
+            result.candidates.push_back(c);
+            result.report += fmt::format("  {:<40} mean {:6.3f} deg (upper {:6.3f}, p95 {:6.2f}, gaps {:4.1f}%)  GPU {:>9}  bake {:>6.1f} M rays  {:5.0f} ms\n",
+                                         describe(c), c.error.meanDegrees, c.error.upperDegrees, c.error.p95Degrees,
+                                         100.0 * c.error.gapFraction, megabytes(c.gpuBytes), static_cast<double>(c.bakeRays) / 1e6,
+                                         c.seconds * 1e3);
+            if (result.candidates.size() == 1 || c.error.upperDegrees < result.candidates[best].error.upperDegrees) {
+                best = result.candidates.size() - 1;
+                bestLow = low;
+            }
+            if (c.error.upperDegrees < options_.targetDegrees) {
+                result.reached = true;
+                best = result.candidates.size() - 1;
+                bestLow = low;
+                break;
+            }
+        }
+        result.chosen = result.candidates[best];
+        result.chosenLow = bestLow;
+    }
+
+    // The chosen layout's texels under the first probe points: occlusion and bent normals are per texel,
+    // so these equal the full bake's.
+    std::vector<glm::ivec2> rayTexels(const Mesh& low, const ErrorProbe& probe, const SizedLayout& layout, int size) const {
+        std::vector<glm::ivec2> texels;
+        std::unordered_map<std::uint64_t, bool> seen;
+        for (std::size_t p = 0; p < probe.truth.size() && static_cast<int>(texels.size()) < options_.rayTexels; ++p) {
+            if (probe.lowTriangle[p] < 0) continue;
+            const Taps taps = tapsAt(low, probe.lowTriangle[p], probe.lowBarycentrics[p], size, size);
+            const glm::ivec2 t = taps.texel[0];
+            if (layout.raster.at(t.x, t.y).triangle >= 0 && seen.emplace(key(t), true).second) texels.push_back(t);
+        }
+        return texels;
+    }
+
+    // Each candidate ray count against a reference of many more rays, fewest first; the decision's tail.
+    std::string chooseRays(Calibration& result) {
+        const Candidate& c = result.chosen;
+        const Mesh& low = *result.chosenLow;
+        const ErrorProbe& probe = probes_.at(result.chosenLow.get());
+        const SizedLayout& chosenLayout = layoutOf(low, probe, c.size);
+        const std::vector<glm::ivec2> texels = rayTexels(low, probe, chosenLayout, c.size);
+        auto bakeWith = [&](int rays) {
+            Settings s = settings_;
+            s.width = s.height = c.size;
+            s.samples = c.samples;
+            s.sampleOffsets.clear();
+            s.occlusionRays = settings_.occlusionRays > 0 ? rays : 0;
+            s.bentRays = settings_.bentRays > 0 ? rays : 0;
+            s.displacement = false;
+            s.progress = nullptr;
+            return bakeTexels(low, high_, s, chosenLayout.raster, texels);
         };
-        const Maps reference = bakeWith(options.referenceRays);
-        result.chosenRays = options.rays.back();
+        const Maps reference = bakeWith(options_.referenceRays);
+        result.chosenRays = options_.rays.back();
         result.raysReached = false;
         std::string rayLines;
-        for (int rays : options.rays) {
-            const Maps maps = bakeWith(rays);
-            RayCandidate r;
-            r.rays = rays;
-            r.bakeRays = chosenLayout.coveredTexels * static_cast<std::uint64_t>(rays);  // one shared hemisphere pass a texel
-            double se = 0.0, angle = 0.0;
-            std::size_t n = 0;
-            for (std::size_t i = 0; i < texels.size(); ++i) {
-                if (maps.coverage[i] != 1 || reference.coverage[i] != 1) continue;
-                ++n;
-                if (!maps.occlusion.empty()) {
-                    const double d = static_cast<double>(*maps.occlusion.at(static_cast<int>(i), 0)) - *reference.occlusion.at(static_cast<int>(i), 0);
-                    se += d * d;
-                }
-                if (!maps.bentNormals.empty()) {
-                    const float* a = maps.bentNormals.at(static_cast<int>(i), 0);
-                    const float* b = reference.bentNormals.at(static_cast<int>(i), 0);
-                    angle += angleBetween(normalised({a[0], a[1], a[2]}, glm::vec3(0, 0, 1)), normalised({b[0], b[1], b[2]}, glm::vec3(0, 0, 1)));
-                }
-            }
-            if (n == 0) throw Error("calibration: no texel for the occlusion calibration");
-            r.occlusionRmse = std::sqrt(se / static_cast<double>(n));
-            r.bentMeanDegrees = angle / static_cast<double>(n);
+        for (int rays : options_.rays) {
+            const RayCandidate r = compareRays(bakeWith(rays), reference, texels.size(), rays, chosenLayout.coveredTexels);
             result.rayCandidates.push_back(r);
             rayLines += fmt::format("  {:>5} rays: occlusion RMSE {:.4f}, bent normals {:.3f} deg (vs {} rays, {} texels), bake {:.1f} M rays\n",
-                                    rays, r.occlusionRmse, r.bentMeanDegrees, options.referenceRays, n,
+                                    rays, r.occlusionRmse, r.bentMeanDegrees, options_.referenceRays, r.texels,
                                     static_cast<double>(r.bakeRays) / 1e6);
-            const bool occlusionOk = settings.occlusionRays == 0 || r.occlusionRmse < options.targetOcclusionRmse;
-            const bool bentOk = settings.bentRays == 0 || r.bentMeanDegrees < options.targetDegrees;
+            const bool occlusionOk = settings_.occlusionRays == 0 || r.occlusionRmse < options_.targetOcclusionRmse;
+            const bool bentOk = settings_.bentRays == 0 || r.bentMeanDegrees < options_.targetDegrees;
             if (occlusionOk && bentOk) {
                 result.chosenRays = rays;
                 result.raysReached = true;
@@ -522,16 +538,49 @@ Calibration calibrateOnThisArena(const PreparedHigh& high, const LowPolyMaker& m
             }
         }
         result.report += rayLines;
-        const std::string goal = fmt::format("{}{}{}", settings.occlusionRays > 0 ? fmt::format("occlusion RMSE < {:.3g}", options.targetOcclusionRmse) : "",
-                                             settings.occlusionRays > 0 && settings.bentRays > 0 ? " and " : "",
-                                             settings.bentRays > 0 ? fmt::format("bent normals < {:.3g} deg", options.targetDegrees) : "");
-        decision += result.raysReached ? fmt::format("; {} rays, the fewest with {}", result.chosenRays, goal)
-                                       : fmt::format("; {} rays: NO candidate count reached {}", result.chosenRays, goal);
+        const std::string goal = fmt::format("{}{}{}", settings_.occlusionRays > 0 ? fmt::format("occlusion RMSE < {:.3g}", options_.targetOcclusionRmse) : "",
+                                             settings_.occlusionRays > 0 && settings_.bentRays > 0 ? " and " : "",
+                                             settings_.bentRays > 0 ? fmt::format("bent normals < {:.3g} deg", options_.targetDegrees) : "");
+        return result.raysReached ? fmt::format("; {} rays, the fewest with {}", result.chosenRays, goal)
+                                  : fmt::format("; {} rays: NO candidate count reached {}", result.chosenRays, goal);
     }
-    result.seconds = seconds(start);
-    result.report += decision + fmt::format(" (calibration {:.2f} s)\n", result.seconds);
-    return result;
-}
+
+    // Occlusion RMSE and bent-normal mean angle of `maps` against `reference` over their common texels.
+    static RayCandidate compareRays(const Maps& maps, const Maps& reference, std::size_t texels, int rays, std::uint64_t coveredTexels) {
+        RayCandidate r;
+        r.rays = rays;
+        r.bakeRays = coveredTexels * static_cast<std::uint64_t>(rays);  // one shared hemisphere pass a texel
+        double se = 0.0, angle = 0.0;
+        std::size_t n = 0;
+        for (std::size_t i = 0; i < texels; ++i) {
+            if (maps.coverage[i] != 1 || reference.coverage[i] != 1) continue;
+            ++n;
+            if (!maps.occlusion.empty()) {
+                const double d = static_cast<double>(*maps.occlusion.at(static_cast<int>(i), 0)) - *reference.occlusion.at(static_cast<int>(i), 0);
+                se += d * d;
+            }
+            if (!maps.bentNormals.empty()) {
+                const float* a = maps.bentNormals.at(static_cast<int>(i), 0);
+                const float* b = reference.bentNormals.at(static_cast<int>(i), 0);
+                angle += angleBetween(normalised({a[0], a[1], a[2]}, glm::vec3(0, 0, 1)), normalised({b[0], b[1], b[2]}, glm::vec3(0, 0, 1)));
+            }
+        }
+        if (n == 0) throw Error("calibration: no texel for the occlusion calibration");
+        r.occlusionRmse = std::sqrt(se / static_cast<double>(n));
+        r.bentMeanDegrees = angle / static_cast<double>(n);
+        r.texels = n;
+        return r;
+    }
+
+    const PreparedHigh& high_;
+    const LowPolyMaker& makeLow_;
+    const Settings& settings_;
+    const CalibrationOptions& options_;
+    std::map<std::pair<std::size_t, int>, std::shared_ptr<const Mesh>> lows_;
+    std::map<const Mesh*, ErrorProbe> probes_;
+    std::pair<const Mesh*, int> layoutKey_{nullptr, 0};
+    SizedLayout layout_;
+};
 
 }  // namespace
 
@@ -539,7 +588,7 @@ Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, con
                       const CalibrationOptions& options) {
     // Every parallel loop of the calibration (probes, sparse bakes) honours settings.threads.
     tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::info::default_concurrency());
-    return arena.execute([&] { return calibrateOnThisArena(high, makeLow, settings, options); });
+    return arena.execute([&] { return Calibrator(high, makeLow, settings, options).run(); });
 }
 
 }  // namespace nm::bake

@@ -83,6 +83,7 @@ struct RayCandidate {
     int rays = 0;
     double occlusionRmse = 0.0, bentMeanDegrees = 0.0;
     std::uint64_t bakeRays = 0;  // hemisphere rays of the full bake
+    std::size_t texels = 0;      // texels compared with the reference
 };
 
 struct Calibration {
