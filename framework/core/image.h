@@ -18,9 +18,7 @@ struct Image {
         : width(w), height(h), channels(c), pixels(static_cast<std::size_t>(w) * h * c, fill) {}
 
     float* at(int x, int y) { return pixels.data() + (static_cast<std::size_t>(y) * width + x) * channels; }
-    const float* at(int x, int y) const {
-        return pixels.data() + (static_cast<std::size_t>(y) * width + x) * channels;
-    }
+    const float* at(int x, int y) const { return pixels.data() + (static_cast<std::size_t>(y) * width + x) * channels; }
     bool empty() const { return pixels.empty(); }
 };
 

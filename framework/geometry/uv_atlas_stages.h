@@ -17,9 +17,9 @@ namespace nm {
 // One flattened chart.
 struct UvChart {
     std::vector<int> faces;
-    std::vector<std::uint32_t> vertexWeld;     // local vertex -> welded id
-    std::vector<std::array<int, 3>> corners;   // per face, local vertex ids
-    std::vector<glm::dvec2> uv;                // per local vertex, area-normalised (uv area = surface area)
+    std::vector<std::uint32_t> vertexWeld;    // local vertex -> welded id
+    std::vector<std::array<int, 3>> corners;  // per face, local vertex ids
+    std::vector<glm::dvec2> uv;               // per local vertex, area-normalised (uv area = surface area)
     double area = 0.0;
 };
 

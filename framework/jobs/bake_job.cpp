@@ -65,8 +65,8 @@ BakeReport runBake(const BakeJob& job) {
         if (job.samplesGiven) options.samples = {s.samples};
         options.error.quantisationLevels = storedLevels;
         const auto lowShared = std::shared_ptr<const Mesh>(&low, [](const Mesh*) {});  // the one layout
-        const bake::Calibration& c =
-            report.calibration.emplace(bake::calibrate(*prepared, [&](std::size_t, int) { return lowShared; }, s, options));
+        const bake::Calibration& c = report.calibration.emplace(bake::calibrate(
+            *prepared, [&](std::size_t, int) { return lowShared; }, s, options));
         if (job.note) job.note(c.report);
         s.width = s.height = c.chosen.size;
         s.samples = c.chosen.samples;
@@ -78,8 +78,8 @@ BakeReport runBake(const BakeJob& job) {
     bake::Stats& stats = report.stats;
     const bake::Maps maps = prepared ? bake::bake(low, *prepared, s, &stats) : bake::bake(low, high, s, &stats);
     if (prepared) {
-        const bake::AssetError& e = *(report.calibration->finalCheck =
-                                          bake::checkFinishedAsset(*prepared, low, maps, s.space, s.tangents, storedLevels));
+        const bake::AssetError& e =
+            *(report.calibration->finalCheck = bake::checkFinishedAsset(*prepared, low, maps, s.space, s.tangents, storedLevels));
         if (job.note)
             job.note(fmt::format("check: the finished map at {} other points: mean {:.3f} deg, p95 {:.2f} deg (target {:g})\n",
                                  e.points, e.meanDegrees, e.p95Degrees, job.targetDegrees));
@@ -99,7 +99,8 @@ BakeReport runBake(const BakeJob& job) {
         writeImage(job.bentOut, bake::encodeVectors(maps.bentNormals, maps.coverage, background), formatFor(job.bentOut));
     if (!job.displacementOut.empty()) {
         const bool exr = lowerExtension(job.displacementOut) == ".exr";
-        writeImage(job.displacementOut, exr ? maps.displacement : bake::encodeDisplacement(maps.displacement, &report.displacementRange),
+        writeImage(job.displacementOut,
+                   exr ? maps.displacement : bake::encodeDisplacement(maps.displacement, &report.displacementRange),
                    formatFor(job.displacementOut));
     }
     s.cage = nullptr;  // `cage` dies here

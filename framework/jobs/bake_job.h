@@ -37,7 +37,7 @@ struct BakeJob {
 
 struct BakeReport {
     bake::Stats stats;
-    bake::Settings settings;  // as baked: chosen size, samples and rays; the tangent convention used
+    bake::Settings settings;         // as baked: chosen size, samples and rays; the tangent convention used
     float displacementRange = 0.0f;  // the distance 0 and 1 stand for in an 8/16-bit displacement map
     std::optional<bake::Calibration> calibration;
 };

@@ -97,10 +97,14 @@ PipelineReport runPipeline(const PipelineJob& job) {
         options.targetOcclusionRmse = job.targetOcclusionRmse;
         options.chooseRays = job.chooseRays;
         options.error.points = job.calibrationPoints;
-        options.triangles = job.trianglesGiven ? std::vector<std::size_t>{job.simplify.targetTriangles} : budgetsBelow(high.triangleCount());
-        if (job.sizeGiven) options.sizes = {unwrap.size};
-        else options.sizes = {128, 256, 512, 1024, 2048};
-        const bake::Calibration& c = report.calibration.emplace(bake::calibrate(*prepared, std::ref(candidates), settings, options));
+        options.triangles =
+            job.trianglesGiven ? std::vector<std::size_t>{job.simplify.targetTriangles} : budgetsBelow(high.triangleCount());
+        if (job.sizeGiven)
+            options.sizes = {unwrap.size};
+        else
+            options.sizes = {128, 256, 512, 1024, 2048};
+        const bake::Calibration& c =
+            report.calibration.emplace(bake::calibrate(*prepared, std::ref(candidates), settings, options));
         if (job.note) job.note(c.report);
         lowPtr = c.chosenLow;
         unwrap.size = settings.width = settings.height = c.chosen.size;

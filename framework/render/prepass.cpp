@@ -36,7 +36,8 @@ std::unique_ptr<Prepass> makePrepass(const EffectDescription& effect, Renderer& 
                                      const std::string& meshName) {
     if (!effect.prepass) throw Error(fmt::format("effect '{}' declares no prepass", effect.name));
     if (!mesh.hasUvs())
-        throw Error(fmt::format("{}: effect '{}' draws the mesh into its uv layout, and the mesh has no uvs", meshName, effect.name));
+        throw Error(
+            fmt::format("{}: effect '{}' draws the mesh into its uv layout, and the mesh has no uvs", meshName, effect.name));
     if (effect.prepass->name == "subsurface") return std::make_unique<SubsurfacePrepass>(effect.name, renderer, mesh);
     fail(effect.file, fmt::format("unknown prepass '{}' (expected subsurface)", effect.prepass->name));
 }

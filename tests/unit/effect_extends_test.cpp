@@ -34,9 +34,10 @@ void writeParent(const std::filesystem::path& dir) {
     writeText(dir / "a.frag", "void main() {}\n");
     writeText(dir / "b.frag", "void main() {}\n");
     writeText(dir / "shared.effect-part", "parameter uAmbient vec3 0.1 0.2 0.3\nbind uEye eye-position\n");
-    writeText(dir / "parent.effect",
-              "effect parent\nsummary the parent\nstage vertex a.vert\nstage fragment a.frag\nfeature A off\nfeature B on when b-map\n"
-              "attribute position\ntexture uMap normal-map if A\ninclude shared.effect-part\n");
+    writeText(
+        dir / "parent.effect",
+        "effect parent\nsummary the parent\nstage vertex a.vert\nstage fragment a.frag\nfeature A off\nfeature B on when b-map\n"
+        "attribute position\ntexture uMap normal-map if A\ninclude shared.effect-part\n");
 }
 
 }  // namespace
@@ -44,8 +45,9 @@ void writeParent(const std::filesystem::path& dir) {
 TEST(EffectExtends, AChildReplacesWhatItNamesInPlaceAndKeepsTheRest) {
     const auto dir = nm::test::scratchDir();
     writeParent(dir);
-    writeText(dir / "child.effect", "# comment first is fine\nextends parent\neffect child\nfeature A on\nstage fragment b.frag\n"
-                                    "parameter uAmbient vec3 1 1 1\nfeature C off\nneeds normal-map\n");
+    writeText(dir / "child.effect",
+              "# comment first is fine\nextends parent\neffect child\nfeature A on\nstage fragment b.frag\n"
+              "parameter uAmbient vec3 1 1 1\nfeature C off\nneeds normal-map\n");
     const auto e = nm::render::parseEffect(dir / "child.effect");
     EXPECT_EQ(e.name, "child");
     EXPECT_EQ(e.summary, "the parent");
@@ -138,5 +140,6 @@ TEST(EffectPrepass, TheSubsurfaceEffectDeclaresItsPassAndItsMap) {
     const auto dir = nm::test::scratchDir();
     writeParent(dir);
     writeText(dir / "p.effect", "extends parent\nprepass\n");
-    EXPECT_NE(errorOf(dir / "p.effect").find("p.effect:2: expected 'prepass NAME ROLE'"), std::string::npos) << errorOf(dir / "p.effect");
+    EXPECT_NE(errorOf(dir / "p.effect").find("p.effect:2: expected 'prepass NAME ROLE'"), std::string::npos)
+        << errorOf(dir / "p.effect");
 }

@@ -26,7 +26,8 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // takes as active (tnear <= tfar) with an origin its kernels refuse (their assertion aborts the process).
 void poison(nm::bake::RayPacketMemory& memory) {
     const float inf = kInf;
-    for (std::size_t i = 0; i + sizeof inf <= memory.bytes.size(); i += sizeof inf) std::memcpy(&memory.bytes[i], &inf, sizeof inf);
+    for (std::size_t i = 0; i + sizeof inf <= memory.bytes.size(); i += sizeof inf)
+        std::memcpy(&memory.bytes[i], &inf, sizeof inf);
 }
 
 // Rays from near the centre of a closed sphere in spread directions; every third one and one NaN are
@@ -81,10 +82,11 @@ TEST(RayPackets, RaysEmbreeCannotTraceMissInsteadOfAborting) {
     const nm::bake::RayScene scene(nm::test::closedSphere(4, 1.0f, false));
     const nm::bake::FlushToZeroScope flushToZero;
     const float nan = std::numeric_limits<float>::quiet_NaN();
-    const std::vector<nm::bake::RayQuery> queries = {
-        {glm::vec3(nan, 0, 0), glm::vec3(0, 0, 1), 5.0f},        {glm::vec3(0), glm::vec3(0, kInf, 0), 5.0f},
-        {glm::vec3(0, 0, 2e18f), glm::vec3(0, 0, -1), kInf},    {glm::vec3(0), glm::vec3(0, 0, 1), 5.0f},  // this one hits
-        {glm::vec3(0), glm::vec3(nan), 5.0f}};
+    const std::vector<nm::bake::RayQuery> queries = {{glm::vec3(nan, 0, 0), glm::vec3(0, 0, 1), 5.0f},
+                                                     {glm::vec3(0), glm::vec3(0, kInf, 0), 5.0f},
+                                                     {glm::vec3(0, 0, 2e18f), glm::vec3(0, 0, -1), kInf},
+                                                     {glm::vec3(0), glm::vec3(0, 0, 1), 5.0f},  // this one hits
+                                                     {glm::vec3(0), glm::vec3(nan), 5.0f}};
     for (const int width : {1, 4, 8, 16}) {
         nm::bake::RayPacketMemory memory;
         poison(memory);
@@ -103,14 +105,19 @@ TEST(RayPackets, RaysEmbreeCannotTraceMissInsteadOfAborting) {
 TEST(RayPackets, NativeWidthFollowsTheIsaEmbreeRuns) {
     const std::string config = nm::bake::embreeDeviceConfig();
     int expected = 0;
-    if (config.find("isa=sse") != std::string::npos) expected = 4;
-    else if (config.find("isa=avx512") != std::string::npos) expected = 16;
-    else if (config.find("isa=avx") != std::string::npos) expected = 8;
+    if (config.find("isa=sse") != std::string::npos)
+        expected = 4;
+    else if (config.find("isa=avx512") != std::string::npos)
+        expected = 16;
+    else if (config.find("isa=avx") != std::string::npos)
+        expected = 8;
     else if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
              __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512cd"))
         expected = 16;
-    else if (__builtin_cpu_supports("avx")) expected = 8;
-    else expected = 4;
+    else if (__builtin_cpu_supports("avx"))
+        expected = 8;
+    else
+        expected = 4;
     const nm::bake::RayScene scene(nm::test::flatPlane(0, 0, 1, 1));
     EXPECT_EQ(scene.packetWidth(), expected) << "NMKIT_EMBREE_CONFIG=\"" << config << "\"";
 }
@@ -159,10 +166,11 @@ TEST(RayPackets, BunnyWithOcclusionAt512IsFiniteOccludedAndDeterministic) {
     const std::string inputs = nm::test::quote(nm::test::sharedData("models/bunny-low-4800.obj")) + " " +
                                nm::test::quote(nm::test::sharedData("models/stanford-bunny.obj"));
     for (const char* threads : {"1", "2"}) {
-        const auto run = nm::test::runNmkit("bake " + inputs + " --size 512 --occlusion 69 --threads " + threads + " -o " +
-                                                nm::test::quote(dir / (std::string("n") + threads + ".png")) + " --occlusion-out " +
-                                                nm::test::quote(dir / (std::string("ao") + threads + ".png")),
-                                            dir);
+        const auto run =
+            nm::test::runNmkit("bake " + inputs + " --size 512 --occlusion 69 --threads " + threads + " -o " +
+                                   nm::test::quote(dir / (std::string("n") + threads + ".png")) + " --occlusion-out " +
+                                   nm::test::quote(dir / (std::string("ao") + threads + ".png")),
+                               dir);
         ASSERT_EQ(run.status, 0) << run.output();
     }
     EXPECT_EQ(nm::test::readBytes(dir / "n1.png"), nm::test::readBytes(dir / "n2.png"));
@@ -177,6 +185,6 @@ TEST(RayPackets, BunnyWithOcclusionAt512IsFiniteOccludedAndDeterministic) {
             dark += v < 0.5f;
             bright += v > 0.95f;
         }
-    EXPECT_GT(dark, 1000u);    // ears, legs and the belly fold
-    EXPECT_GT(bright, 20000u); // the open back and the background
+    EXPECT_GT(dark, 1000u);     // ears, legs and the belly fold
+    EXPECT_GT(bright, 20000u);  // the open back and the background
 }

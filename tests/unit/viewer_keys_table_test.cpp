@@ -57,5 +57,6 @@ TEST(ViewerKeyTable, TheReadmeNamesEveryKey) {
     const std::string text = readme.substr(section, readme.find("\n## ", section + 1) - section);
     for (const std::string& label : nm::app::Viewer::keyLabels())
         for (const std::string& key : keysOf(lower(label)))
-            EXPECT_NE(text.find("`" + key + "`"), std::string::npos) << "README's viewer section lacks `" << key << "` (" << label << ")";
+            EXPECT_NE(text.find("`" + key + "`"), std::string::npos)
+                << "README's viewer section lacks `" << key << "` (" << label << ")";
 }
