@@ -931,9 +931,12 @@ std::string Viewer::keyHelp() {
     constexpr std::size_t kLabelColumn = 9;
     std::string text;
     for (const Impl::KeyBinding& binding : Impl::keyBindings()) {
-        std::string row = fmt::format("{:<{}}", binding.label, kLabelColumn);
-        for (const char* c = binding.help; *c; ++c) row += *c == '\n' ? "\n" + std::string(kLabelColumn, ' ') : std::string(1, *c);
-        text += row + "\n";
+        text += fmt::format("{:<{}}", binding.label, kLabelColumn);
+        for (const char* c = binding.help; *c; ++c) {
+            text += *c;
+            if (*c == '\n') text.append(kLabelColumn, ' ');  // continuation lines stay in the column
+        }
+        text += '\n';
     }
     return text + "\nleft drag: orbit   middle drag: pan\nright drag or wheel: zoom";
 }
