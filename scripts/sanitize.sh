@@ -23,6 +23,6 @@ args=(--test-dir build-asan --output-on-failure --parallel "$(nproc)")
 # unloads it before LeakSanitizer runs:
 # its leaks then come from "<unknown module>" and cannot be told apart from ours, so those tests run
 # with ASan and UBSan but without leak checking. Everything else runs with leak checking.
-window='^(RenderWindow|ViewerWindow)\.|^demo-'
+window='^ViewerWindow\.|^demo-'
 ctest "${args[@]}" -E "$window"
 ASAN_OPTIONS="$ASAN_OPTIONS:detect_leaks=0" ctest "${args[@]}" -R "$window"

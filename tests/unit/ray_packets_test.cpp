@@ -129,7 +129,7 @@ TEST(RayPackets, TinyMapsBakeOcclusionAndBentNormalsExactly) {
     const nm::Mesh open = nm::test::flatPlane(-50, -50, 51, 51, 0.0f, 3);
     nm::Mesh closed = nm::test::closedSphere(8, 20.0f, true);
     nm::test::appendMesh(closed, nm::test::flatPlane(-2, -2, 3, 3, 0.0f, 2));
-    for (const auto [w, h] : {std::pair{1, 1}, {2, 1}, {1, 2}, {2, 2}, {3, 1}, {3, 2}}) {
+    for (const auto& [w, h] : {std::pair{1, 1}, {2, 1}, {1, 2}, {2, 2}, {3, 1}, {3, 2}}) {
         for (const bool inside : {false, true}) {
             SCOPED_TRACE(std::to_string(w) + "x" + std::to_string(h) + (inside ? " inside a sphere" : " open sky"));
             nm::bake::Settings s;

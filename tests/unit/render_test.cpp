@@ -192,7 +192,6 @@ TEST(ImageCompare, ReportsTheStatedNumbers) {
 
 TEST(ImageCompare, FailureWritesDiffAndActualImages) {
     nm::Image wrong(kWidth, kHeight, 4, 1.0f);
-    if (std::getenv("NMKIT_UPDATE_GOLDENS")) GTEST_SKIP() << "updating goldens";
     ASSERT_TRUE(std::filesystem::exists(nm::test::goldenPath("default-scene-gouraud")));
     EXPECT_FALSE(nm::test::matchesGolden(wrong, "default-scene-gouraud", kGoldenTolerance));
     const auto dir = nm::test::scratchRoot() / "ImageCompare.FailureWritesDiffAndActualImages";
