@@ -1,13 +1,13 @@
 // Tangent-space normal mapping. Two ways to bring light and normal together:
 //  - the article's vsBump (default): the light and eye vectors are moved into tangent space here,
-//    per vertex, with three dot products each against the tangent, binormal and normal;
+//    per vertex, with three dot products each against the tangent, bitangent and normal;
 //  - PER_PIXEL_TBN: the frame itself is interpolated and the map's normal goes to object space per pixel.
 in vec3 aPosition;
 in vec3 aNormal;
 in vec2 aUv;
 in vec4 aTangent;
 #ifndef PER_PIXEL_TBN
-in vec3 aBinormal;
+in vec3 aBitangent;
 #endif
 
 uniform mat4 uModelViewProjection;
@@ -35,8 +35,8 @@ void main() {
     vTangent = aTangent;
     vToEye = toEye;
 #else
-    vLightTangent = vec3(dot(uLightDirObject, aTangent.xyz), dot(uLightDirObject, aBinormal), dot(uLightDirObject, aNormal));
-    vEyeTangent = vec3(dot(toEye, aTangent.xyz), dot(toEye, aBinormal), dot(toEye, aNormal));
+    vLightTangent = vec3(dot(uLightDirObject, aTangent.xyz), dot(uLightDirObject, aBitangent), dot(uLightDirObject, aNormal));
+    vEyeTangent = vec3(dot(toEye, aTangent.xyz), dot(toEye, aBitangent), dot(toEye, aNormal));
 #endif
 #ifdef DETAIL_MAP
     vEyeDistance = length(toEye);

@@ -183,7 +183,7 @@ int main(int argc, char** argv) {
             nm::writeObj(out / "obj" / "triangle-v.obj", m);
             m = cube();
             m.tangents.assign(m.vertexCount(), glm::vec4(1, 0, 0, 1));
-            m.binormals.assign(m.vertexCount(), glm::vec3(0, 1, 0));
+            m.bitangents.assign(m.vertexCount(), glm::vec3(0, 1, 0));
             nm::writeObj(out / "obj" / "cube-vx.obj", m);
             m = cube();
             m.uvs.clear();
@@ -243,7 +243,7 @@ int main(int argc, char** argv) {
             };
             nm::Mesh m = cube();
             m.tangents.assign(m.vertexCount(), glm::vec4(1, 0, 0, 1));
-            m.binormals.assign(m.vertexCount(), glm::vec3(0, 1, 0));
+            m.bitangents.assign(m.vertexCount(), glm::vec3(0, 1, 0));
             const fs::path tmp = out / "gltf" / "tmp";
             fs::create_directories(tmp);
             nm::writeMesh(tmp / "cube.glb", m);

@@ -54,7 +54,7 @@ void checkRoundTrip(const Mesh& mesh, const std::filesystem::path& source) {
     }
     if (!sameBits(back.positions, mesh.positions) || !sameBits(back.normals, mesh.normals) ||
         !sameBits(back.uvs, mesh.uvs) || !sameBits(back.tangents, mesh.tangents) ||
-        !sameBits(back.binormals, mesh.binormals) || !sameBits(back.indices, mesh.indices))
+        !sameBits(back.bitangents, mesh.bitangents) || !sameBits(back.indices, mesh.indices))
         bug(fmt::format("{}: writing the mesh and reading it back changed it ({} -> {} vertices, {} -> {} triangles)",
                         source.string(), mesh.vertexCount(), back.vertexCount(), mesh.triangleCount(),
                         back.triangleCount()));
@@ -77,10 +77,10 @@ void checkGeometry(Mesh mesh, const std::filesystem::path& source) {
         const glm::vec3 n = mesh.normals[v];
         const double nl = glm::length(glm::dvec3(n));
         const bool orthogonal = !(nl > 0.0) || std::abs(glm::dot(glm::dvec3(t), glm::dvec3(n) / nl)) < 1e-4;
-        if (!isUnit(t) || !isUnit(mesh.binormals[v]) || (w != 1.0f && w != -1.0f) || !orthogonal)
+        if (!isUnit(t) || !isUnit(mesh.bitangents[v]) || (w != 1.0f && w != -1.0f) || !orthogonal)
             bug(fmt::format("{}: tangent frame {} is broken: T ({}, {}, {}) w {} B ({}, {}, {}) N ({}, {}, {})",
-                            source.string(), v, t.x, t.y, t.z, w, mesh.binormals[v].x, mesh.binormals[v].y,
-                            mesh.binormals[v].z, n.x, n.y, n.z));
+                            source.string(), v, t.x, t.y, t.z, w, mesh.bitangents[v].x, mesh.bitangents[v].y,
+                            mesh.bitangents[v].z, n.x, n.y, n.z));
     }
 }
 

@@ -335,13 +335,13 @@ std::vector<glm::vec3> vertexVectorLines(const Mesh& mesh, VertexVector which, f
         switch (which) {
             case VertexVector::Normal: return mesh.normals[i];
             case VertexVector::Tangent: return glm::vec3(mesh.tangents[i]);
-            case VertexVector::Binormal: return mesh.binormals[i];
+            case VertexVector::Bitangent: return mesh.bitangents[i];
         }
         return {};
     };
     const bool present = which == VertexVector::Normal    ? mesh.normals.size() == n
                          : which == VertexVector::Tangent ? mesh.tangents.size() == n
-                                                          : mesh.binormals.size() == n;
+                                                          : mesh.bitangents.size() == n;
     if (!present || n == 0) return points;
     points.reserve(n * 2);
     for (std::size_t i = 0; i < n; ++i) {

@@ -46,9 +46,9 @@ private:
 };
 
 // Line sets for a mesh: every triangle edge once; a segment per vertex along the normal, tangent
-// or binormal, `length` long (empty when the mesh lacks that attribute).
+// or bitangent, `length` long (empty when the mesh lacks that attribute).
 std::vector<glm::vec3> wireframeLines(const Mesh& mesh);
-enum class VertexVector { Normal, Tangent, Binormal };
+enum class VertexVector { Normal, Tangent, Bitangent };
 std::vector<glm::vec3> vertexVectorLines(const Mesh& mesh, VertexVector which, float length);
 
 }  // namespace nm::app

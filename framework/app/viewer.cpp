@@ -214,7 +214,7 @@ struct Viewer::Impl {
     render::Camera camera, home;
     render::Lighting lighting;
     glm::vec3 lightWorld{0.0f, 0.0f, 1.0f};  // used when the light does not follow the viewer
-    int wireframeSet = -1, normalSet = -1, tangentSet = -1, binormalSet = -1;
+    int wireframeSet = -1, normalSet = -1, tangentSet = -1, bitangentSet = -1;
     bool linesDirty = true;
     std::string mapShown;           // role of the map in the map view
     bool dirty = true, quit = false, screenshotRequested = false;
@@ -305,7 +305,7 @@ struct Viewer::Impl {
         if (!lacking.empty()) return fmt::format("effect '{}' needs the {} map, which this scene lacks", name, lacking);
         const auto attributes = desc.attributesFor(variant);
         const bool readsUvFrames = std::any_of(attributes.begin(), attributes.end(), [](render::Attribute a) {
-            return a == render::Attribute::Uv || a == render::Attribute::Tangent || a == render::Attribute::Binormal;
+            return a == render::Attribute::Uv || a == render::Attribute::Tangent || a == render::Attribute::Bitangent;
         });
         if ((readsUvFrames || desc.prepass) && !scene.mesh.hasUvs())
             return fmt::format("effect '{}' needs uvs, which this mesh lacks", name);
@@ -315,7 +315,7 @@ struct Viewer::Impl {
     // Tangent frames are made the first time a variant reads them (it may split vertices).
     void ensureAttributesFor(const std::string& name, const std::set<std::string>& variant) {
         for (auto a : description(name).attributesFor(variant))
-            if ((a == render::Attribute::Tangent || a == render::Attribute::Binormal) && !scene.mesh.hasTangentFrames() &&
+            if ((a == render::Attribute::Tangent || a == render::Attribute::Bitangent) && !scene.mesh.hasTangentFrames() &&
                 scene.mesh.hasUvs()) {
                 computeTangents(scene.mesh, scene.tangents);
                 setMesh();
@@ -410,7 +410,7 @@ struct Viewer::Impl {
         wireframeSet = overlay->addLineSet(wireframeLines(scene.mesh));
         normalSet = overlay->addLineSet(vertexVectorLines(scene.mesh, VertexVector::Normal, length));
         tangentSet = overlay->addLineSet(vertexVectorLines(scene.mesh, VertexVector::Tangent, length));
-        binormalSet = overlay->addLineSet(vertexVectorLines(scene.mesh, VertexVector::Binormal, length));
+        bitangentSet = overlay->addLineSet(vertexVectorLines(scene.mesh, VertexVector::Bitangent, length));
         linesDirty = false;
     }
 
@@ -441,7 +441,7 @@ struct Viewer::Impl {
             {{'S'}, "s", "split: gouraud | normal mapped", &Impl::toggleSplit},
             {{'W'}, "w", "wireframe", &Impl::toggleWireframe},
             {{'N'}, "n", "normals", &Impl::toggleNormals},
-            {{'T'}, "t", "tangents (red) binormals (green)", &Impl::toggleTangents},
+            {{'T'}, "t", "tangents (red) bitangents (green)", &Impl::toggleTangents},
             {{'C'}, "c", "light to tangent space on/off", &Impl::toggleLightConversion},
             {{'M'}, "m", "MikkTSpace decode on/off", &Impl::toggleMikkTSpace},
             {{Window::KeyLeft, Window::KeyRight, Window::KeyUp, Window::KeyDown}, "arrows", "move the light", &Impl::moveLightKey},
@@ -500,7 +500,7 @@ struct Viewer::Impl {
             computeTangents(scene.mesh, scene.tangents);
             setMesh();
         }
-        say(fmt::format("{}: tangents and binormals {}", prefix, onOff(tangents)));
+        say(fmt::format("{}: tangents and bitangents {}", prefix, onOff(tangents)));
     }
     // Tangent-space effects either move the light into tangent space per vertex (the article) or, with
     // PER_PIXEL_TBN, bring the map's normal out per pixel instead.
@@ -719,7 +719,7 @@ struct Viewer::Impl {
         if (normals) overlay->drawLines(normalSet, mvp, {0.3f, 0.5f, 1.0f, 1.0f});
         if (tangents) {
             overlay->drawLines(tangentSet, mvp, {1.0f, 0.25f, 0.2f, 1.0f});
-            overlay->drawLines(binormalSet, mvp, {0.3f, 1.0f, 0.3f, 1.0f});
+            overlay->drawLines(bitangentSet, mvp, {0.3f, 1.0f, 0.3f, 1.0f});
         }
         if (display == Display::MapView && !mapShown.empty()) {
             const Image& map = scene.maps.at(mapShown);

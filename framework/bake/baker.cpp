@@ -39,7 +39,7 @@ glm::vec3 safeNormalize(const glm::vec3& v, const glm::vec3& fallback) {
 struct SurfaceSample {
     glm::vec3 position{0.0f}, normal{0.0f};
     glm::vec3 inwardOrigin{0.0f}, inwardDirection{0.0f};  // cage or extrusion rays
-    glm::vec3 tangent{0.0f}, binormal{0.0f};
+    glm::vec3 tangent{0.0f}, bitangent{0.0f};
     glm::vec3 frameNormal{0.0f};  // MikkTSpace: the unnormalised interpolated normal of the basis
     float sign = 1.0f;            // MikkTSpace: the handedness (sign of the interpolated w)
     bool valid = false;
@@ -176,13 +176,13 @@ private:
                 // As the MIKKTSPACE shader sees it: everything interpolated, nothing renormalised.
                 const TangentBasis basis = mikkTSpaceBasis(low_, idx, b);
                 out.tangent = basis.tangent;
-                out.binormal = basis.bitangent;
+                out.bitangent = basis.bitangent;
                 out.frameNormal = basis.normal;
                 out.sign = basis.sign;
             } else {
                 for (int k = 0; k < 3; ++k) {
                     out.tangent += b[k] * glm::vec3(low_.tangents[idx[k]]);
-                    out.binormal += b[k] * low_.binormals[idx[k]];
+                    out.bitangent += b[k] * low_.bitangents[idx[k]];
                 }
             }
         }
@@ -355,7 +355,7 @@ private:
         if (settings_.space == Space::Object) return v;
         const glm::vec3 fallback(0.0f, 0.0f, 1.0f);
         if (settings_.tangents == TangentConvention::MikkTSpace) {
-            const glm::dmat3 frame{glm::dvec3(s.tangent), glm::dvec3(s.binormal), glm::dvec3(s.frameNormal)};
+            const glm::dmat3 frame{glm::dvec3(s.tangent), glm::dvec3(s.bitangent), glm::dvec3(s.frameNormal)};
             const double det = glm::determinant(frame);
             const double scale = glm::length(frame[0]) * glm::length(frame[1]) * glm::length(frame[2]);
             if (std::abs(det) > 1e-6 * scale && std::isfinite(det)) {
@@ -365,9 +365,9 @@ private:
                 if (length > 0.0 && std::isfinite(length)) return glm::vec3(x / length);
             }
         } else {
-            const glm::mat3 frame(s.tangent, s.binormal, s.normal);
+            const glm::mat3 frame(s.tangent, s.bitangent, s.normal);
             const float det = glm::determinant(frame);
-            const float scale = glm::length(s.tangent) * glm::length(s.binormal);
+            const float scale = glm::length(s.tangent) * glm::length(s.bitangent);
             if (std::abs(det) > 1e-6f * scale && std::isfinite(det)) return safeNormalize(glm::inverse(frame) * v, fallback);
         }
         // A singular basis (tangent along the normal, or zero): an orthonormal one around the normal,
@@ -378,7 +378,7 @@ private:
         t = safeNormalize(s.tangent - s.normal * glm::dot(s.normal, s.tangent), t);
         const glm::vec3 c = glm::cross(s.normal, t);
         if (settings_.tangents == TangentConvention::MikkTSpace) b = s.sign * c;
-        else b = glm::dot(c, s.binormal) < 0.0f ? -c : c;
+        else b = glm::dot(c, s.bitangent) < 0.0f ? -c : c;
         return safeNormalize(glm::vec3(glm::dot(v, t), glm::dot(v, b), glm::dot(v, s.normal)), fallback);
     }
 

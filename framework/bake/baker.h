@@ -32,7 +32,7 @@ struct Settings {
     int height = 512;
     Space space = Space::Tangent;
     // Which decode the tangent-space map is made for (the low-poly frames should follow it).
-    // Nmkit: the inverse of the interpolated (tangent, binormal, unit normal) frame. MikkTSpace: exactly
+    // Nmkit: the inverse of the interpolated (tangent, bitangent, unit normal) frame. MikkTSpace: exactly
     // what the MIKKTSPACE shader decodes: per sample the barycentric, unnormalised N and T, the sign of
     // the interpolated w, B = sign * cross(N, T), and x with [T B N] x = h (normalised for storage), so
     // normalize(x.x*T + x.y*B + x.z*N) == h.

@@ -46,7 +46,7 @@ void validate(const Mesh& mesh, const std::string& source) {
     checkLength(mesh.normals.size(), n, "normals:", source);
     checkLength(mesh.uvs.size(), n, "uvs:", source);
     checkLength(mesh.tangents.size(), n, "tangents:", source);
-    checkLength(mesh.binormals.size(), n, "binormals:", source);
+    checkLength(mesh.bitangents.size(), n, "bitangents:", source);
     for (std::size_t i = 0; i < mesh.indices.size(); ++i)
         if (mesh.indices[i] >= n)
             fail(source, fmt::format("triangle {} refers to vertex {}, but there are only {} vertices", i / 3,
@@ -55,7 +55,7 @@ void validate(const Mesh& mesh, const std::string& source) {
     checkFinite(mesh.normals, "normal", source);
     checkFinite(mesh.uvs, "uv", source);
     checkFinite(mesh.tangents, "tangent", source);
-    checkFinite(mesh.binormals, "binormal", source);
+    checkFinite(mesh.bitangents, "bitangent", source);
 }
 
 }  // namespace nm

@@ -23,12 +23,12 @@ struct Mesh {
     std::vector<glm::vec3> positions;
     std::vector<glm::vec3> normals;
     std::vector<glm::vec2> uvs;
-    // Tangent frame: tangent.xyz with handedness in tangent.w (+1 or -1), and the binormal
+    // Tangent frame: tangent.xyz with handedness in tangent.w (+1 or -1), and the bitangent
     // stored explicitly because the extended OBJ format carries it.
     std::vector<glm::vec4> tangents;
-    std::vector<glm::vec3> binormals;
+    std::vector<glm::vec3> bitangents;
     std::vector<std::uint32_t> indices;  // three per triangle
-    // What made tangents/binormals, so a map baked against them is decoded the same way; set by the
+    // What made tangents/bitangents, so a map baked against them is decoded the same way; set by the
     // frame builders and by the readers of files that say it (glTF, nmkit's OBJ comment).
     TangentConvention tangentConvention = TangentConvention::Nmkit;
 
@@ -36,7 +36,7 @@ struct Mesh {
     std::size_t triangleCount() const { return indices.size() / 3; }
     bool hasNormals() const { return !normals.empty(); }
     bool hasUvs() const { return !uvs.empty(); }
-    bool hasTangentFrames() const { return !tangents.empty() && !binormals.empty(); }
+    bool hasTangentFrames() const { return !tangents.empty() && !bitangents.empty(); }
 
     Bounds bounds() const;
 };

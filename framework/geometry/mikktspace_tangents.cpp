@@ -169,13 +169,13 @@ void computeMikkTSpaceTangents(Mesh& mesh) {
     const std::vector<std::uint32_t> rootOf = splitVerticesByGroup(mesh, groups);
     const std::size_t total = mesh.vertexCount();
     mesh.tangents.assign(total, glm::vec4(1, 0, 0, 1));
-    mesh.binormals.assign(total, glm::vec3(0, 1, 0));
+    mesh.bitangents.assign(total, glm::vec3(0, 1, 0));
     for (std::size_t v = 0; v < total; ++v) {
         const glm::dvec3 n = glm::normalize(glm::dvec3(mesh.normals[v]));
         if (rootOf[v] == UINT32_MAX) {  // unreferenced vertex
             const glm::dvec3 t = fallbackTangent(n);
             mesh.tangents[v] = glm::vec4(glm::vec3(t), 1.0f);
-            mesh.binormals[v] = glm::vec3(glm::cross(n, t));
+            mesh.bitangents[v] = glm::vec3(glm::cross(n, t));
             continue;
         }
         const int w = groupOrientation[rootOf[v]] < 0 ? -1 : 1;
@@ -183,7 +183,7 @@ void computeMikkTSpaceTangents(Mesh& mesh) {
         const double len = glm::length(t);
         t = len > 1e-12 && std::isfinite(len) ? t / len : fallbackTangent(n);
         mesh.tangents[v] = glm::vec4(glm::vec3(t), static_cast<float>(w));
-        mesh.binormals[v] = glm::vec3(static_cast<double>(w) * glm::cross(n, t));
+        mesh.bitangents[v] = glm::vec3(static_cast<double>(w) * glm::cross(n, t));
     }
 }
 

@@ -9,7 +9,7 @@
 namespace nm {
 
 // Fills mesh.tangents (unit xyz, w = +1 or -1: the sign of the uv area, bitangent = w * cross(N, T))
-// and mesh.binormals (= w * cross(N, T)). A vertex whose corners fall into several groups (mirrored
+// and mesh.bitangents (= w * cross(N, T)). A vertex whose corners fall into several groups (mirrored
 // uvs, or fans that meet only at the vertex) is split: the first group keeps the index, the others
 // get copies appended after the existing vertices, with indices rewritten. Shaders interpolate the
 // tangent unnormalised and normalise after transforming the map's normal, as MikkTSpace expects.

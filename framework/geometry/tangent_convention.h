@@ -2,7 +2,7 @@
 // Which tangent convention a mesh's frames follow, so baker and renderer decode a tangent-space map
 // the same way:
 //  - Nmkit: nm::computeTangentFrames (ATI-style); the renderer renormalises the interpolated normal
-//    and tangent per pixel, the baker inverts the interpolated (tangent, binormal, unit normal) frame.
+//    and tangent per pixel, the baker inverts the interpolated (tangent, bitangent, unit normal) frame.
 //  - MikkTSpace: nm::computeMikkTSpaceTangents (glTF, Blender, Unity, ...); the renderer decodes with
 //    the unnormalised interpolated normal and tangent, bitangent = sign * cross(N, T) per pixel, and the
 //    baker solves exactly that basis (bake::Settings::tangents).
@@ -37,7 +37,7 @@ struct TangentBasis {
 };
 TangentBasis mikkTSpaceBasis(const Mesh& mesh, const std::uint32_t* corners, const glm::vec3& b);
 
-// Fills mesh.tangents and mesh.binormals in the given convention (may split vertices).
+// Fills mesh.tangents and mesh.bitangents in the given convention (may split vertices).
 void computeTangents(Mesh& mesh, TangentConvention convention);
 
 }  // namespace nm

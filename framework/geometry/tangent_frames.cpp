@@ -28,7 +28,7 @@ using VertexKey = BitKey<8>;  // position, normal, uv
 
 struct Accumulator {
     glm::dvec3 tangent{0.0};
-    glm::dvec3 binormal{0.0};
+    glm::dvec3 bitangent{0.0};
     bool used = false;
 };
 
@@ -69,7 +69,7 @@ void computeTangentFrames(Mesh& mesh) {
     if (!mesh.hasUvs())
         throw Error("computeTangentFrames: the mesh has no uvs; tangent frames follow the uv directions");
     mesh.tangents.clear();
-    mesh.binormals.clear();
+    mesh.bitangents.clear();
     mesh.tangentConvention = TangentConvention::Nmkit;
     validate(mesh, "computeTangentFrames");
     const std::size_t vertexCount = mesh.vertexCount();
@@ -107,11 +107,11 @@ void computeTangentFrames(Mesh& mesh) {
         // Lengyel's dP/du and dP/dv times the uv area; only their directions are used.
         const double uvSign = uvArea2 > 0.0 ? 1.0 : -1.0;
         glm::dvec3 tangent = (e1 * d2.y - e2 * d1.y) * uvSign;
-        glm::dvec3 binormal = (e2 * d1.x - e1 * d2.x) * uvSign;
-        const double tl = glm::length(tangent), bl = glm::length(binormal);
+        glm::dvec3 bitangent = (e2 * d1.x - e1 * d2.x) * uvSign;
+        const double tl = glm::length(tangent), bl = glm::length(bitangent);
         if (!(tl > 0.0) || !(bl > 0.0) || !std::isfinite(tl) || !std::isfinite(bl)) continue;
         tangent /= tl;
-        binormal /= bl;
+        bitangent /= bl;
 
         for (int c = 0; c < 3; ++c) {
             const std::uint32_t v = tri[c];
@@ -121,7 +121,7 @@ void computeTangentFrames(Mesh& mesh) {
             const double weight = cornerAngle(p[(c + 1) % 3] - p[c], p[(c + 2) % 3] - p[c]);
             Accumulator& sum = sums[2 * groupOf[v] + side];
             sum.tangent += weight * tangent;
-            sum.binormal += weight * binormal;
+            sum.bitangent += weight * bitangent;
             sum.used = true;
             cornerSide[3 * t + c] = static_cast<signed char>(side);
         }
@@ -161,7 +161,7 @@ void computeTangentFrames(Mesh& mesh) {
     }
 
     mesh.tangents.resize(total);
-    mesh.binormals.resize(total);
+    mesh.bitangents.resize(total);
     for (std::size_t v = 0; v < total; ++v) {
         const std::uint32_t source = v < vertexCount ? static_cast<std::uint32_t>(v) : copySource[v - vertexCount];
         const int side = v < vertexCount ? vertexSide[v] : 1 - vertexSide[source];
@@ -169,16 +169,16 @@ void computeTangentFrames(Mesh& mesh) {
         const glm::dvec3 n = unitNormal(mesh.normals[source]);
         double w = side == kPositive ? 1.0 : -1.0;
         glm::dvec3 tangent;
-        // The summed binormal stands in when the summed tangent is (nearly) parallel to the normal.
+        // The summed bitangent stands in when the summed tangent is (nearly) parallel to the normal.
         const bool framed = sum.used && (orthogonalise(sum.tangent, n, tangent) ||
-                                         orthogonalise(w * glm::cross(sum.binormal, n), n, tangent));
+                                         orthogonalise(w * glm::cross(sum.bitangent, n), n, tangent));
         if (!framed) {
             tangent = fallbackTangent(n);
             if (!sum.used) w = 1.0;
         }
-        const glm::dvec3 binormal = w * glm::cross(n, tangent);
+        const glm::dvec3 bitangent = w * glm::cross(n, tangent);
         mesh.tangents[v] = glm::vec4(glm::vec3(tangent), static_cast<float>(w));
-        mesh.binormals[v] = glm::vec3(binormal);
+        mesh.bitangents[v] = glm::vec3(bitangent);
     }
 }
 

@@ -340,9 +340,9 @@ Mesh readGltf(const std::filesystem::path& path, GltfMaterialMaps* maps) {
         }
     }
     if (!mesh.tangents.empty()) {
-        mesh.binormals.resize(mesh.tangents.size());
+        mesh.bitangents.resize(mesh.tangents.size());
         for (std::size_t i = 0; i < mesh.tangents.size(); ++i)
-            mesh.binormals[i] = mesh.tangents[i].w * glm::cross(mesh.normals[i], glm::vec3(mesh.tangents[i]));
+            mesh.bitangents[i] = mesh.tangents[i].w * glm::cross(mesh.normals[i], glm::vec3(mesh.tangents[i]));
     }
     if (maps) {
         *maps = {};

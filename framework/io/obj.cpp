@@ -19,7 +19,7 @@ namespace {
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 
 struct Frame {
-    glm::vec3 normal, binormal, tangent;
+    glm::vec3 normal, bitangent, tangent;
 };
 
 bool isBlank(char c) { return c == ' ' || c == '\t'; }
@@ -278,13 +278,13 @@ private:
         }
         if (layoutThird_ && thirdSlot_ == ThirdSlot::Frame) {
             mesh.normals.resize(count);
-            mesh.binormals.resize(count);
+            mesh.bitangents.resize(count);
             mesh.tangents.resize(count);
             for (std::size_t k = 0; k < count; ++k) {
                 const Frame& f = frames_[vertexThird_[k]];
-                const float w = glm::dot(glm::cross(f.normal, f.tangent), f.binormal) < 0.0f ? -1.0f : 1.0f;
+                const float w = glm::dot(glm::cross(f.normal, f.tangent), f.bitangent) < 0.0f ? -1.0f : 1.0f;
                 mesh.normals[k] = f.normal;
-                mesh.binormals[k] = f.binormal;
+                mesh.bitangents[k] = f.bitangent;
                 mesh.tangents[k] = glm::vec4(f.tangent, w);
             }
         }
@@ -357,7 +357,7 @@ void writeObj(const std::filesystem::path& path, const Mesh& mesh) {
     if (frames) {
         for (std::uint32_t v : order) {
             const glm::vec3& n = mesh.normals[v];
-            const glm::vec3& b = mesh.binormals[v];
+            const glm::vec3& b = mesh.bitangents[v];
             const glm::vec4& t = mesh.tangents[v];
             fmt::format_to(to, "vx {} {} {} {} {} {} {} {} {}\n", n.x, n.y, n.z, b.x, b.y, b.z, t.x, t.y, t.z);
         }

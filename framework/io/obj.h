@@ -2,7 +2,7 @@
 // Wavefront OBJ with the extended `vx` token of ATI's converter.
 //
 // Read: `v x y z [w]` (w and trailing vertex colours ignored), `vt u [v [w]]`, `vn x y z`,
-// `vx nx ny nz bx by bz tx ty tz` (normal, binormal, tangent), and `f` with corners `v`, `v/vt`,
+// `vx nx ny nz bx by bz tx ty tz` (normal, bitangent, tangent), and `f` with corners `v`, `v/vt`,
 // `v//n`, `v/vt/n`; indices are 1-based, negative ones count back from the last element defined so
 // far. The third slot `n` refers to `vn` lines, or to `vx` lines in a file that has them (a file may
 // not mix the two). Polygons are fan-triangulated. Every face must have the same slots present
@@ -20,7 +20,7 @@
 
 namespace nm {
 
-// A `vx` file yields normals, binormals and tangents (w = sign(dot(cross(n, t), b)), +1 when zero);
+// A `vx` file yields normals, bitangents and tangents (w = sign(dot(cross(n, t), b)), +1 when zero);
 // the comment line "# nmkit: tangents mikktspace" (which writeObj adds for such frames) marks them
 // as MikkTSpace's (Mesh::tangentConvention).
 Mesh readObj(const std::filesystem::path& path);

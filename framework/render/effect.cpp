@@ -22,7 +22,7 @@ struct AttributeInfo {
 constexpr AttributeInfo kAttributes[kAttributeCount] = {
     {Attribute::Position, "position", "aPosition"}, {Attribute::Normal, "normal", "aNormal"},
     {Attribute::Uv, "uv", "aUv"},                   {Attribute::Tangent, "tangent", "aTangent"},
-    {Attribute::Binormal, "binormal", "aBinormal"},
+    {Attribute::Bitangent, "bitangent", "aBitangent"},
 };
 
 std::vector<std::string> splitWords(const std::string& line) {
@@ -239,11 +239,11 @@ private:
     }
 
     void declareAttribute(const Line& line) {
-        expectArgs(line, 1, "attribute position|normal|uv|tangent|binormal [if FEATURE]");
+        expectArgs(line, 1, "attribute position|normal|uv|tangent|bitangent [if FEATURE]");
         auto it = std::find_if(std::begin(kAttributes), std::end(kAttributes),
                                [&](const AttributeInfo& a) { return line.words[1] == a.name; });
         if (it == std::end(kAttributes))
-            failAt(line, fmt::format("unknown attribute '{}' (expected position, normal, uv, tangent or binormal)", line.words[1]));
+            failAt(line, fmt::format("unknown attribute '{}' (expected position, normal, uv, tangent or bitangent)", line.words[1]));
         effect_.attributes.push_back({it->attribute, line.condition});
     }
 

@@ -13,7 +13,7 @@
 //                                             listed map role (featuresForMaterial); besides map roles a
 //                                             material has the fact "mikktspace-tangents" when the mesh's
 //                                             frames are MikkTSpace (Renderer::setTangentConvention)
-//   attribute position|normal|uv|tangent|binormal [if FEATURE]
+//   attribute position|normal|uv|tangent|bitangent [if FEATURE]
 //   texture UNIFORM ROLE [if FEATURE]         ROLE: which material image feeds the sampler, e.g. normal-map
 //   parameter UNIFORM float|vec2|vec3|vec4 DEFAULT... [if FEATURE]
 //   bind UNIFORM SEMANTIC [if FEATURE]        the renderer supplies UNIFORM from SEMANTIC (see Semantic)
@@ -39,7 +39,7 @@
 
 namespace nm::render {
 
-enum class Attribute { Position, Normal, Uv, Tangent, Binormal };
+enum class Attribute { Position, Normal, Uv, Tangent, Bitangent };
 inline constexpr int kAttributeCount = 5;
 // The fixed location and GLSL name ("aPosition", ...) of each attribute.
 int attributeLocation(Attribute a);

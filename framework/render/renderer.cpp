@@ -202,7 +202,7 @@ struct Renderer::Impl {
             case Attribute::Normal: return !mesh.normals.empty();
             case Attribute::Uv: return !mesh.uvs.empty();
             case Attribute::Tangent: return !mesh.tangents.empty();
-            case Attribute::Binormal: return !mesh.binormals.empty();
+            case Attribute::Bitangent: return !mesh.bitangents.empty();
         }
         return false;
     }
@@ -231,8 +231,8 @@ struct Renderer::Impl {
             case Attribute::Tangent:
                 buffer = upload(GL_ARRAY_BUFFER, mesh.tangents.data(), mesh.tangents.size() * sizeof(glm::vec4));
                 break;
-            case Attribute::Binormal:
-                buffer = upload(GL_ARRAY_BUFFER, mesh.binormals.data(), mesh.binormals.size() * sizeof(glm::vec3));
+            case Attribute::Bitangent:
+                buffer = upload(GL_ARRAY_BUFFER, mesh.bitangents.data(), mesh.bitangents.size() * sizeof(glm::vec3));
                 break;
         }
     }

@@ -161,7 +161,7 @@ TEST(BakeAccuracy, TangentMapDecodesToTheObjectMapOnTheBunny) {
             glm::vec3 t(0.0f), b(0.0f), n(0.0f);
             for (int k = 0; k < 3; ++k) {
                 t += o.barycentrics[k] * glm::vec3(low.tangents[i[k]]);
-                b += o.barycentrics[k] * low.binormals[i[k]];
+                b += o.barycentrics[k] * low.bitangents[i[k]];
                 n += o.barycentrics[k] * low.normals[i[k]];
             }
             const float* m = tangent.normals.at(x, y);

@@ -27,7 +27,7 @@ inline Mesh gridMesh(int cellsX, int cellsY, float x0, float y0, float x1, float
             m.normals.push_back(normal(x, y));
             m.uvs.emplace_back(u, v);
             m.tangents.emplace_back(1.0f, 0.0f, 0.0f, 1.0f);
-            m.binormals.emplace_back(0.0f, 1.0f, 0.0f);
+            m.bitangents.emplace_back(0.0f, 1.0f, 0.0f);
         }
     for (int j = 0; j < cellsY; ++j)
         for (int i = 0; i < cellsX; ++i) {
@@ -61,7 +61,7 @@ inline void transformMesh(Mesh& m, const glm::mat3& r, const glm::vec3& offset =
     for (auto& p : m.positions) p = r * p + offset;
     for (auto& n : m.normals) n = r * n;
     for (auto& t : m.tangents) t = glm::vec4(r * glm::vec3(t), t.w);
-    for (auto& b : m.binormals) b = r * b;
+    for (auto& b : m.bitangents) b = r * b;
 }
 
 // Appends `extra` to `into`.
@@ -72,7 +72,7 @@ inline void appendMesh(Mesh& into, const Mesh& extra) {
     for (std::uint32_t i : extra.indices) into.indices.push_back(base + i);
     into.uvs.clear();
     into.tangents.clear();
-    into.binormals.clear();
+    into.bitangents.clear();
 }
 
 // A closed axis-aligned box, two triangles a face, normals pointing inwards (each face its own vertices).

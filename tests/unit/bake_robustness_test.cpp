@@ -43,7 +43,7 @@ nm::bake::Maps bakeWithThreads(int threads) {
         low.normals.push_back(second.normals[i]);
         low.uvs.push_back(0.55f + 0.4f * second.uvs[i]);
         low.tangents.push_back(second.tangents[i]);
-        low.binormals.push_back(second.binormals[i]);
+        low.bitangents.push_back(second.bitangents[i]);
     }
     for (std::uint32_t i : second.indices) low.indices.push_back(base + i);
     return nm::bake::bake(low, bumpyHigh(), s);
@@ -131,7 +131,7 @@ TEST(BakeRobustness, DegenerateTrianglesNeverGiveNaN) {
     for (int k = 0; k < 6; ++k) {
         low.normals.push_back(k < 3 ? glm::vec3(0, 0, 1) : glm::vec3(0.0f));
         low.tangents.emplace_back(0.0f);
-        low.binormals.emplace_back(0.0f);
+        low.bitangents.emplace_back(0.0f);
     }
     low.indices.insert(low.indices.end(), {n, n + 1, n + 2, n + 3, n + 4, n + 5});
     nm::Mesh high = bumpyHigh();

@@ -114,7 +114,7 @@ TEST(BakeSphere, BumpySphereMatchesAnalyticNormalsInObjectAndTangentSpace) {
                 p += double(o.barycentrics[k]) * glm::dvec3(low.positions[i[k]]);
                 n += double(o.barycentrics[k]) * glm::dvec3(low.normals[i[k]]);
                 t += double(o.barycentrics[k]) * glm::dvec3(glm::vec3(low.tangents[i[k]]));
-                b += double(o.barycentrics[k]) * glm::dvec3(low.binormals[i[k]]);
+                b += double(o.barycentrics[k]) * glm::dvec3(low.bitangents[i[k]]);
             }
             n = glm::normalize(n);
             glm::dvec3 hit;

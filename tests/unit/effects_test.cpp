@@ -179,7 +179,7 @@ nm::Mesh frameQuad() {
     m.normals.assign(4, {0, 0, 1});
     m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
     m.tangents.assign(4, {1, 0, 0, 1});
-    m.binormals.assign(4, {0, 1, 0});
+    m.bitangents.assign(4, {0, 1, 0});
     m.indices = {0, 1, 2, 0, 2, 3};
     return m;
 }
@@ -282,7 +282,7 @@ TEST(TangentSpace, AgreesWithObjectSpaceOnTheSameAsset) {
 // --- variants: only what a scene needs ------------------------------------------------------------
 
 TEST(EffectVariants, ObjectSpaceUploadsNoTangentFrames) {
-    // The ring mesh has tangents and binormals, and still only positions and uvs go to the GPU.
+    // The ring mesh has tangents and bitangents, and still only positions and uvs go to the GPU.
     ASSERT_FALSE(ring().mesh.tangents.empty());
     nm::render::Renderer renderer(context());
     renderer.setMesh(ring().mesh);
@@ -291,18 +291,18 @@ TEST(EffectVariants, ObjectSpaceUploadsNoTangentFrames) {
     renderer.render(ringCamera(ring()), {});
     EXPECT_EQ(renderer.uploadedAttributes(), (std::vector<Attribute>{Attribute::Position, Attribute::Uv}));
     EXPECT_EQ(renderer.activeAttributes(), (std::vector<std::string>{"aPosition", "aUv"}));
-    // The per-pixel TBN variant adds normal and tangent, never the binormal (rebuilt from the sign).
+    // The per-pixel TBN variant adds normal and tangent, never the bitangent (rebuilt from the sign).
     renderer.setTexture("tangent-normal-map", *ring().tangentNormalMap);
     renderer.setEffectForMaterial("tangent-space-pixel");
     renderer.render(ringCamera(ring()), {});
     EXPECT_EQ(renderer.uploadedAttributes(),
               (std::vector<Attribute>{Attribute::Position, Attribute::Normal, Attribute::Uv, Attribute::Tangent}));
     EXPECT_EQ(renderer.activeAttributes(), (std::vector<std::string>{"aNormal", "aPosition", "aTangent", "aUv"}));
-    // The article's variant reads the binormal attribute.
+    // The article's variant reads the bitangent attribute.
     renderer.setEffectForMaterial("tangent-space");
     renderer.render(ringCamera(ring()), {});
     EXPECT_EQ(renderer.activeAttributes(),
-              (std::vector<std::string>{"aBinormal", "aNormal", "aPosition", "aTangent", "aUv"}));
+              (std::vector<std::string>{"aBitangent", "aNormal", "aPosition", "aTangent", "aUv"}));
 }
 
 TEST(EffectVariants, MaterialTurnsOnOnlyTheFeaturesItsMapsFeed) {
@@ -377,7 +377,7 @@ TEST(EffectVariants, MissingMapsAreNamed) {
     // A mesh without tangent frames cannot feed a tangent-space effect.
     nm::Mesh bare = ring().mesh;
     bare.tangents.clear();
-    bare.binormals.clear();
+    bare.bitangents.clear();
     renderer.setMesh(bare);
     renderer.setEffectForMaterial("tangent-space-pixel");
     EXPECT_NE(errorOf([&] { renderer.checkInputs(); }).find("vertex attribute 'tangent'"), std::string::npos);
@@ -649,7 +649,7 @@ TEST(TangentSpace, NoSeamOnMirroredUvs) {
     // The check can fail: the right half with the left half's handedness is visibly wrong.
     nm::Mesh wrong = m;
     for (auto& t : wrong.tangents) t = glm::vec4(1, 0, 0, 1);
-    for (auto& b : wrong.binormals) b = glm::vec3(0, 1, 0);
+    for (auto& b : wrong.bitangents) b = glm::vec3(0, 1, 0);
     EXPECT_GT(asymmetry(wrong, "tangent-space-pixel"), 20.0f);
 }
 

@@ -57,7 +57,7 @@ std::vector<unsigned char> tgaHeader(std::uint16_t width, std::uint16_t height, 
 }  // namespace
 
 // fuzz_nmf: a sliver triangle whose corner at the far vertex has an angle of ~1e-81 radians. The
-// vertex's angle-weighted tangent and binormal sums were ~1e-161 per component, so squaring them
+// vertex's angle-weighted tangent and bitangent sums were ~1e-161 per component, so squaring them
 // for the length underflowed into denormals and the "unit" tangent came out with length 0.9998.
 TEST(FuzzRegression, TangentFrameOfATinyWeightedSumIsUnit) {
     nm::Mesh m;
@@ -68,7 +68,7 @@ TEST(FuzzRegression, TangentFrameOfATinyWeightedSumIsUnit) {
     nm::computeTangentFrames(m);
     ASSERT_EQ(m.tangents.size(), m.vertexCount());
     for (std::size_t v = 0; v < m.vertexCount(); ++v) {
-        const glm::dvec3 t(m.tangents[v]), b(m.binormals[v]);
+        const glm::dvec3 t(m.tangents[v]), b(m.bitangents[v]);
         const glm::dvec3 n = glm::normalize(glm::dvec3(m.normals[v]) * 1e43);  // exact direction of a denormal
         EXPECT_NEAR(glm::length(t), 1.0, 1e-6) << "vertex " << v;
         EXPECT_NEAR(glm::length(b), 1.0, 1e-6) << "vertex " << v;

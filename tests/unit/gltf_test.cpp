@@ -18,7 +18,7 @@ nm::Mesh framedQuad() {
     m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
     m.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
     m.tangents = {{1, 0, 0, 1}, {1, 0, 0, -1}, {1, 0, 0, -1}, {1, 0, 0, 1}};
-    m.binormals = {{0, 1, 0}, {0, -1, 0}, {0, -1, 0}, {0, 1, 0}};
+    m.bitangents = {{0, 1, 0}, {0, -1, 0}, {0, -1, 0}, {0, 1, 0}};
     m.uvs = {{0.0f, 0.0f}, {0.25f, 0.1f}, {0.75f, 0.9f}, {0.0f, 1.0f}};
     m.indices = {0, 1, 2, 0, 2, 3};
     return m;
@@ -28,7 +28,7 @@ void expectSameMesh(const nm::Mesh& a, const nm::Mesh& b) {
     EXPECT_EQ(a.positions, b.positions);
     EXPECT_EQ(a.normals, b.normals);
     EXPECT_EQ(a.tangents, b.tangents);
-    EXPECT_EQ(a.binormals, b.binormals);
+    EXPECT_EQ(a.bitangents, b.bitangents);
     EXPECT_EQ(a.indices, b.indices);
     ASSERT_EQ(a.uvs.size(), b.uvs.size());
     for (std::size_t i = 0; i < a.uvs.size(); ++i) {
@@ -214,8 +214,8 @@ TEST(Gltf, NodeTransformsApplyToEveryInstance) {
         EXPECT_EQ(m.uvs[0], glm::vec2(0, 0));
         EXPECT_EQ(m.uvs[2], glm::vec2(0, 1));
         ASSERT_TRUE(m.hasTangentFrames());
-        EXPECT_EQ(m.binormals[0], glm::vec3(0, 1, 0));
-        EXPECT_EQ(m.binormals[4], glm::vec3(0, 1, 0)) << "the mirror keeps the uv-up direction +y";
+        EXPECT_EQ(m.bitangents[0], glm::vec3(0, 1, 0));
+        EXPECT_EQ(m.bitangents[4], glm::vec3(0, 1, 0)) << "the mirror keeps the uv-up direction +y";
     }
 }
 

@@ -208,7 +208,7 @@ TEST(MikkTSpaceRoundTrip, BakedMapDecodesToTheHighPolyNormal) {
     const ErrorStats bytesExact = decodeError(f.low, exact.normals, true, Decode::MikkTSpace);
     const ErrorStats bytesOld = decodeError(f.low, exact.normals, true, Decode::RenormalisedPerPixel);
     const ErrorStats floatOld = decodeError(f.low, exact.normals, false, Decode::RenormalisedPerPixel);
-    // The generic mode's map (interpolated binormal, unit normal) read by the MikkTSpace decode.
+    // The generic mode's map (interpolated bitangent, unit normal) read by the MikkTSpace decode.
     const nm::bake::Maps generic = nm::bake::bake(f.low, f.high, settingsFor(f.high, nm::TangentConvention::Nmkit, 192, 0));
     const ErrorStats bytesGeneric = decodeError(f.low, generic.normals, true, Decode::MikkTSpace);
     auto line = [](const char* what, const ErrorStats& e) {

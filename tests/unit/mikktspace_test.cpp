@@ -39,7 +39,7 @@ TEST(MikkTSpace, PlaneTangentsFollowU) {
     for (std::size_t v = 0; v < m.vertexCount(); ++v) {
         expectNear(glm::vec3(m.tangents[v]), {1, 0, 0});
         EXPECT_EQ(m.tangents[v].w, 1.0f);
-        expectNear(m.binormals[v], {0, 1, 0});
+        expectNear(m.bitangents[v], {0, 1, 0});
     }
 }
 
@@ -54,7 +54,7 @@ TEST(MikkTSpace, MirroredUvsSplitTheSharedColumn) {
             // +u runs along +x on the left and -x on the right; +v is +y on both, so w flips.
             expectNear(glm::vec3(m.tangents[v]), {right ? -1.0f : 1.0f, 0, 0});
             EXPECT_EQ(m.tangents[v].w, right ? -1.0f : 1.0f);
-            expectNear(m.binormals[v], {0, 1, 0});
+            expectNear(m.bitangents[v], {0, 1, 0});
         }
     // The copies keep position, normal and uv.
     EXPECT_EQ(m.positions[6], m.positions[1]);

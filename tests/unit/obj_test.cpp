@@ -65,7 +65,7 @@ void expectSameBits(const nm::Mesh& a, const nm::Mesh& b) {
     EXPECT_EQ(bitsOf(a.normals), bitsOf(b.normals));
     EXPECT_EQ(bitsOf(a.uvs), bitsOf(b.uvs));
     EXPECT_EQ(bitsOf(a.tangents), bitsOf(b.tangents));
-    EXPECT_EQ(bitsOf(a.binormals), bitsOf(b.binormals));
+    EXPECT_EQ(bitsOf(a.bitangents), bitsOf(b.bitangents));
     EXPECT_EQ(a.indices, b.indices);
 }
 
@@ -158,7 +158,7 @@ TEST(Obj, ReadsNormalsInBothFaceForms) {
     EXPECT_TRUE(b.hasUvs());
 }
 
-TEST(Obj, VxFramesGiveNormalsBinormalsTangentsAndHandedness) {
+TEST(Obj, VxFramesGiveNormalsBitangentsTangentsAndHandedness) {
     nm::Mesh m = readText(std::string(kTriangle) +
                           "vt 0 0\nvt 1 0\nvt 0 1\n"
                           "vx 0 0 1  0 1 0  1 0 0\n"    // B = cross(N, T): right-handed
@@ -167,9 +167,9 @@ TEST(Obj, VxFramesGiveNormalsBinormalsTangentsAndHandedness) {
     ASSERT_TRUE(m.hasTangentFrames());
     ASSERT_EQ(m.vertexCount(), 3u);
     EXPECT_EQ(m.normals[0], glm::vec3(0, 0, 1));
-    EXPECT_EQ(m.binormals[0], glm::vec3(0, 1, 0));
+    EXPECT_EQ(m.bitangents[0], glm::vec3(0, 1, 0));
     EXPECT_EQ(m.tangents[0], glm::vec4(1, 0, 0, 1));
-    EXPECT_EQ(m.binormals[2], glm::vec3(0, -1, 0));
+    EXPECT_EQ(m.bitangents[2], glm::vec3(0, -1, 0));
     EXPECT_EQ(m.tangents[2], glm::vec4(1, 0, 0, -1));
 }
 
@@ -354,7 +354,7 @@ TEST(ObjWrite, TangentFramesAreWrittenAsVx) {
     m.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
     m.uvs = {{0, 0}, {1, 0}, {0, 1}};
     m.tangents = {{1, 0, 0, 1}, {0.6f, 0.8f, 0, -1}, {1, 0, 0, 1}};
-    m.binormals = {{0, 1, 0}, {0.8f, -0.6f, 0}, {0, 1, 0}};
+    m.bitangents = {{0, 1, 0}, {0.8f, -0.6f, 0}, {0, 1, 0}};
     m.indices = {0, 1, 2};
     auto path = nm::test::scratchDir() / "frames.obj";
     nm::writeMesh(path, m);

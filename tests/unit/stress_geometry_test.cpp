@@ -73,19 +73,19 @@ void expectSaneFrames(const nm::Mesh& m, const char* what) {
         const float w = m.tangents[v].w;
         const glm::dvec3 n = glm::length(glm::dvec3(m.normals[v])) > 0 ? glm::normalize(glm::dvec3(m.normals[v]))
                                                                       : glm::dvec3(0, 0, 1);
-        ASSERT_TRUE(finite(t) && finite(m.binormals[v]) && finite(m.normals[v])) << what << ": vertex " << v;
+        ASSERT_TRUE(finite(t) && finite(m.bitangents[v]) && finite(m.normals[v])) << what << ": vertex " << v;
         ASSERT_TRUE(w == 1.0f || w == -1.0f) << what << ": vertex " << v;
         EXPECT_NEAR(glm::length(glm::dvec3(t)), 1.0, 1e-6) << what << ": vertex " << v;
-        EXPECT_NEAR(glm::length(glm::dvec3(m.binormals[v])), 1.0, 1e-6) << what << ": vertex " << v;
+        EXPECT_NEAR(glm::length(glm::dvec3(m.bitangents[v])), 1.0, 1e-6) << what << ": vertex " << v;
         EXPECT_NEAR(glm::dot(glm::dvec3(t), n), 0.0, 1e-6) << what << ": vertex " << v;
-        EXPECT_LT(glm::length(glm::dvec3(m.binormals[v]) - double(w) * glm::cross(n, glm::dvec3(t))), 1e-6)
+        EXPECT_LT(glm::length(glm::dvec3(m.bitangents[v]) - double(w) * glm::cross(n, glm::dvec3(t))), 1e-6)
             << what << ": vertex " << v;
     }
 }
 
-// The largest angle between computed and analytic tangents, binormals and (smooth) normals.
+// The largest angle between computed and analytic tangents, bitangents and (smooth) normals.
 struct FrameError {
-    double tangent = 0, binormal = 0, normal = 0;
+    double tangent = 0, bitangent = 0, normal = 0;
 };
 
 FrameError frameError(const nm::Mesh& m, const Cylinder& c, bool interiorNormalsOnly = false) {
@@ -94,7 +94,7 @@ FrameError frameError(const nm::Mesh& m, const Cylinder& c, bool interiorNormals
         const double a = c.angle.at(v);
         if (m.hasTangentFrames()) {
             e.tangent = std::max(e.tangent, angleBetween(glm::dvec3(glm::vec3(m.tangents[v])), {-std::sin(a), std::cos(a), 0}));
-            e.binormal = std::max(e.binormal, angleBetween(glm::dvec3(m.binormals[v]), {0, 0, 1}));
+            e.bitangent = std::max(e.bitangent, angleBetween(glm::dvec3(m.bitangents[v]), {0, 0, 1}));
         }
         // A boundary ring's vertex has two triangles of the quad on one side and one of the quad on the
         // other, so its area-weighted normal leans; interior vertices see both sides equally.
@@ -144,7 +144,7 @@ TEST(StressGeometry, TangentFramesMatchTheAnalyticFrameAtEveryScaleAndOffset) {
         const FrameError e = frameError(c.mesh, c);
         // Float inputs, double arithmetic: the frames are as good as the float positions allow.
         EXPECT_LT(e.tangent, quantisationBound(c)) << p.name;
-        EXPECT_LT(e.binormal, quantisationBound(c)) << p.name;
+        EXPECT_LT(e.bitangent, quantisationBound(c)) << p.name;
         for (const glm::vec4& t : c.mesh.tangents) EXPECT_EQ(t.w, 1.0f) << p.name;
     }
 }
@@ -218,7 +218,7 @@ TEST(StressGeometry, CoincidentAndDuplicatedVerticesShareOneFrame) {
     ASSERT_EQ(dup.vertexCount(), 2u * n);
     for (std::uint32_t v = 0; v < n; ++v) {
         EXPECT_EQ(dup.tangents[v], dup.tangents[v + n]) << v;
-        EXPECT_EQ(dup.binormals[v], dup.binormals[v + n]) << v;
+        EXPECT_EQ(dup.bitangents[v], dup.bitangents[v + n]) << v;
         EXPECT_LT(angleBetween(glm::dvec3(glm::vec3(dup.tangents[v])), glm::dvec3(glm::vec3(welded.mesh.tangents[v]))),
                   1e-6)
             << v;
@@ -258,7 +258,7 @@ TEST(StressGeometry, TJunctionsKeepFramesOnTheSurface) {
         expectSaneFrames(m, p.name);
         const FrameError e = frameError(m, c);
         EXPECT_LT(e.tangent, quantisationBound(c)) << p.name;
-        EXPECT_LT(e.binormal, quantisationBound(c)) << p.name;
+        EXPECT_LT(e.bitangent, quantisationBound(c)) << p.name;
     }
 }
 

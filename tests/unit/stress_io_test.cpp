@@ -133,7 +133,7 @@ TEST(StressIo, NonUnitAndZeroNormalsInFilesAreKeptAndStillGiveUnitFrames) {
             const glm::dvec3 t(glm::vec3(back.tangents[v]));
             ASSERT_TRUE(std::isfinite(t.x) && std::isfinite(t.y) && std::isfinite(t.z)) << ext << " vertex " << v;
             EXPECT_NEAR(glm::length(t), 1.0, 1e-6) << ext << " vertex " << v;
-            EXPECT_NEAR(glm::length(glm::dvec3(back.binormals[v])), 1.0, 1e-6) << ext << " vertex " << v;
+            EXPECT_NEAR(glm::length(glm::dvec3(back.bitangents[v])), 1.0, 1e-6) << ext << " vertex " << v;
         }
     }
 }

@@ -41,7 +41,7 @@ void expectVec(const glm::vec3& actual, const glm::vec3& expected, const std::st
 void expectOrthonormalFrames(const nm::Mesh& m) {
     ASSERT_TRUE(m.hasTangentFrames());
     ASSERT_EQ(m.tangents.size(), m.vertexCount());
-    ASSERT_EQ(m.binormals.size(), m.vertexCount());
+    ASSERT_EQ(m.bitangents.size(), m.vertexCount());
     for (std::size_t v = 0; v < m.vertexCount(); ++v) {
         const glm::vec3 t(m.tangents[v]);
         const float w = m.tangents[v].w;
@@ -49,7 +49,7 @@ void expectOrthonormalFrames(const nm::Mesh& m) {
         ASSERT_TRUE(w == 1.0f || w == -1.0f) << "vertex " << v << " w " << w;
         EXPECT_NEAR(glm::length(t), 1.0f, 1e-5f) << "vertex " << v;
         EXPECT_NEAR(glm::dot(t, n), 0.0f, 1e-5f) << "vertex " << v;
-        expectVec(m.binormals[v], w * glm::cross(n, t), "binormal of vertex " + std::to_string(v));
+        expectVec(m.bitangents[v], w * glm::cross(n, t), "bitangent of vertex " + std::to_string(v));
     }
 }
 
@@ -63,7 +63,7 @@ TEST(TangentFrames, FlatPlaneWithAlignedUvs) {
     EXPECT_EQ(m.indices, before.indices);
     for (std::size_t v = 0; v < m.vertexCount(); ++v) {
         EXPECT_EQ(m.tangents[v], glm::vec4(1, 0, 0, 1)) << v;
-        EXPECT_EQ(m.binormals[v], glm::vec3(0, 1, 0)) << v;
+        EXPECT_EQ(m.bitangents[v], glm::vec3(0, 1, 0)) << v;
         EXPECT_EQ(m.normals[v], glm::vec3(0, 0, 1)) << v;
     }
 }
@@ -76,7 +76,7 @@ TEST(TangentFrames, FlatPlaneWithRotatedUvs) {
     for (std::size_t v = 0; v < m.vertexCount(); ++v) {
         expectVec(glm::vec3(m.tangents[v]), {0, -1, 0}, "tangent");
         EXPECT_EQ(m.tangents[v].w, 1.0f);
-        expectVec(m.binormals[v], {1, 0, 0}, "binormal");
+        expectVec(m.bitangents[v], {1, 0, 0}, "bitangent");
     }
 }
 
@@ -86,7 +86,7 @@ TEST(TangentFrames, ClockwiseWindingKeepsHandednessRelativeToTheNormal) {
     nm::computeTangentFrames(m);
     for (std::size_t v = 0; v < m.vertexCount(); ++v) {
         EXPECT_EQ(m.tangents[v], glm::vec4(1, 0, 0, 1)) << v;
-        EXPECT_EQ(m.binormals[v], glm::vec3(0, 1, 0)) << v;
+        EXPECT_EQ(m.bitangents[v], glm::vec3(0, 1, 0)) << v;
     }
 }
 
@@ -103,7 +103,7 @@ TEST(TangentFrames, TiltedPlaneFramesFollowTheUvGradient) {
     for (std::size_t v = 0; v < m.vertexCount(); ++v) {
         expectVec(glm::vec3(m.tangents[v]), glm::normalize(glm::vec3(1, 0, 1)), "tangent");
         EXPECT_EQ(m.tangents[v].w, 1.0f);
-        expectVec(m.binormals[v], {0, 1, 0}, "binormal");
+        expectVec(m.bitangents[v], {0, 1, 0}, "bitangent");
     }
 }
 
@@ -126,7 +126,7 @@ TEST(TangentFrames, MirroredUvsSplitSharedVerticesByHandedness) {
         } else {
             EXPECT_EQ(m.tangents[v], glm::vec4(1, 0, 0, 1)) << where;
         }
-        expectVec(m.binormals[v], {0, 1, 0}, "binormal " + where);
+        expectVec(m.bitangents[v], {0, 1, 0}, "bitangent " + where);
     }
     // Unsplit corners keep their indices; the copies come after the original vertices.
     for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(m.indices[i], before.indices[i]);
@@ -173,16 +173,16 @@ TEST(TangentFrames, DegenerateTrianglesAddNothingAndUnframedVerticesGetTheFallba
     ASSERT_EQ(m.vertexCount(), 10u);
     for (std::size_t v = 0; v < 3; ++v) {
         expectVec(glm::vec3(m.tangents[v]), {0, -1, 0}, "good triangle tangent");
-        expectVec(m.binormals[v], {1, 0, 0}, "good triangle binormal");
+        expectVec(m.bitangents[v], {1, 0, 0}, "good triangle bitangent");
     }
     // Fallback: the axis least aligned with N, orthogonalised; w = +1.
     for (std::size_t v = 3; v < 6; ++v) {
         EXPECT_EQ(m.tangents[v], glm::vec4(1, 0, 0, 1)) << v;
-        EXPECT_EQ(m.binormals[v], glm::vec3(0, 1, 0)) << v;
+        EXPECT_EQ(m.bitangents[v], glm::vec3(0, 1, 0)) << v;
     }
     for (std::size_t v = 6; v < 9; ++v) {
         EXPECT_EQ(m.tangents[v], glm::vec4(0, 1, 0, 1)) << v;
-        EXPECT_EQ(m.binormals[v], glm::vec3(0, 0, 1)) << v;
+        EXPECT_EQ(m.bitangents[v], glm::vec3(0, 0, 1)) << v;
     }
     EXPECT_EQ(m.tangents[9], glm::vec4(1, 0, 0, 1));
 }

@@ -301,7 +301,7 @@ TEST(ViewerOffscreen, OverlayWireframeNormalsHelpAndMapViewEachChangeTheImage) {
         // Depth-tested lines: the far side of the tube hides some edges, and lines meet (measured 0.55).
         {"w", static_cast<int>(edgePixels / 3), frame, "a line along each front-facing edge"},
         {"n", frontVertices, frame, "a normal from each front-facing vertex"},
-        {"t", 2 * frontVertices, frame, "a tangent and a binormal from each front-facing vertex"},
+        {"t", 2 * frontVertices, frame, "a tangent and a bitangent from each front-facing vertex"},
         {"h", frame, frame, "the help panel, larger than the frame, darkens all of it"},
         {"f1", frame, frame, "the help panel, larger than the frame, darkens all of it"},
         {"b", background, background, "a new background: exactly its pixels"},

@@ -43,7 +43,7 @@ static int run(int argc, char** argv) {
     const bool objOut = nm::lowerExtension(output) == ".obj";
     if (!objOut || noTangents) {
         mesh.tangents.clear();
-        mesh.binormals.clear();
+        mesh.bitangents.clear();
     } else if (!mesh.hasTangentFrames() || tangents == "mikktspace") {
         if (!mesh.hasUvs())
             std::fprintf(stderr, "%s: no uvs, so no tangent frames; writing 'vn' normals only\n", input.c_str());

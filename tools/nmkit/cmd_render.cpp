@@ -170,7 +170,7 @@ int renderWith(RenderOptions& o) {
     // The built-in scene comes with nmkit frames; asked for MikkTSpace, it gets those instead.
     if (o.mesh.empty() && scene.tangents == nm::TangentConvention::MikkTSpace) {
         scene.mesh.tangents.clear();
-        scene.mesh.binormals.clear();
+        scene.mesh.bitangents.clear();
     }
     const std::string effectName = o.effect.empty() ? scene.defaultEffect() : o.effect;
 

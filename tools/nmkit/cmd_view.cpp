@@ -35,7 +35,7 @@ int runView(int argc, char** argv) {
         nm::app::SceneData scene = nm::app::SceneData::from(nm::render::defaultScene());
         if (tangents == "mikktspace") {  // the built-in frames are nmkit's: made anew when read
             scene.mesh.tangents.clear();
-            scene.mesh.binormals.clear();
+            scene.mesh.bitangents.clear();
         }
         for (const auto& m : maps) {
             auto [role, path] = nm::app::parseMapArgument(m);

@@ -123,7 +123,7 @@ void computeAtiFrames(nm::Mesh& mesh) {
         }
     }
     mesh.tangents.resize(n);
-    mesh.binormals.resize(n);
+    mesh.bitangents.resize(n);
     for (std::size_t v = 0; v < n; ++v) {
         const glm::dvec3 normal = glm::dvec3(mesh.normals[v]);
         glm::dvec3 t = du[v] - normal * glm::dot(normal, du[v]);
@@ -133,7 +133,7 @@ void computeAtiFrames(nm::Mesh& mesh) {
         b = lb > 1e-20 ? b / lb : glm::dvec3(0.0);
         const double handed = glm::dot(glm::cross(normal, t), b) < 0.0 ? -1.0 : 1.0;
         mesh.tangents[v] = glm::vec4(glm::vec3(t), static_cast<float>(handed));
-        mesh.binormals[v] = glm::vec3(b);
+        mesh.bitangents[v] = glm::vec3(b);
     }
 }
 
@@ -307,7 +307,7 @@ void perturbByHeightMap(const Options& o, nm::Mesh& high, BumpMap& bump, nm::bak
         const glm::vec2 uv = b.x * high.uvs[i[0]] + b.y * high.uvs[i[1]] + b.z * high.uvs[i[2]];
         const glm::vec3 t = b.x * glm::vec3(high.tangents[i[0]]) + b.y * glm::vec3(high.tangents[i[1]]) +
                             b.z * glm::vec3(high.tangents[i[2]]);
-        const glm::vec3 bn = b.x * high.binormals[i[0]] + b.y * high.binormals[i[1]] + b.z * high.binormals[i[2]];
+        const glm::vec3 bn = b.x * high.bitangents[i[0]] + b.y * high.bitangents[i[1]] + b.z * high.bitangents[i[2]];
         const glm::vec3 m = bump.fetch(uv.x, uv.y);
         return m.x * t + m.y * bn + m.z * normal;
     };
