@@ -57,7 +57,7 @@ void bakeCase(benchmark::State& state, const char* low, const char* high, int si
         state.SkipWithError("shared data not present");
         return;
     }
-    nm::bake::Settings s;
+    nm::bake::BakeOptions s;
     s.width = s.height = size;
     s.space = space;
     s.samples = samples;
@@ -244,7 +244,7 @@ void calibrateCase(benchmark::State& state, const char* low, const char* high, d
         return;
     }
     const nm::bake::PreparedHigh prepared(m.high);
-    nm::bake::Settings s;
+    nm::bake::BakeOptions s;
     s.space = nm::bake::Space::Tangent;
     nm::bake::CalibrationOptions o;
     o.targetDegrees = targetDegrees;

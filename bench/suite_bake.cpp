@@ -83,7 +83,7 @@ int main(int argc, char** argv) try {
     const nm::Mesh high = suite::heightfieldMesh(cells);
     std::fprintf(stderr, "suite_bake: heightfield %zu triangles%s\n", high.triangleCount(), quick ? " (quick)" : "");
 
-    nm::bake::Settings base;
+    nm::bake::BakeOptions base;
     base.space = nm::bake::Space::Object;
     base.dilate = 0;
 
@@ -96,7 +96,7 @@ int main(int argc, char** argv) try {
     for (int size : [&] { std::vector<int> v{8}; v.insert(v.end(), sizes.begin(), sizes.end()); return v; }())
         for (int k : samples) {
             if (double(size) * size * k > maxSamples || (size == 8 && k > 1)) continue;
-            nm::bake::Settings s = base;
+            nm::bake::BakeOptions s = base;
             s.width = s.height = size;
             s.samples = k;
             nm::bake::Stats stats;
@@ -114,7 +114,7 @@ int main(int argc, char** argv) try {
     // Occlusion error against the 65,536-ray reference on a small map.
     const int small = quick ? 32 : 64;
     auto occlusion = [&](int size, int rays, nm::bake::Stats* stats) {
-        nm::bake::Settings s = base;
+        nm::bake::BakeOptions s = base;
         s.width = s.height = size;
         s.occlusionRays = rays;
         return nm::bake::bake(low, high, s, stats);

@@ -181,7 +181,7 @@ int main(int argc, char** argv) try {
             if (perPixel) save(f, fmt::format("lod{}-phong", lod));
         }
         for (int size : mapSizes) {
-            nm::bake::Settings s;
+            nm::bake::BakeOptions s;
             s.width = s.height = size;
             s.space = nm::bake::Space::Object;
             s.dilate = 16;
@@ -200,7 +200,7 @@ int main(int argc, char** argv) try {
             constexpr int kTangentMapSize = 1024;
             nm::Mesh mikk = low;
             nm::computeMikkTSpaceTangents(mikk);
-            nm::bake::Settings s;
+            nm::bake::BakeOptions s;
             s.width = s.height = kTangentMapSize;
             s.space = nm::bake::Space::Tangent;
             s.tangents = nm::TangentConvention::MikkTSpace;

@@ -26,7 +26,7 @@ int main(int argc, char** argv) try {
     const nm::Mesh high = suite::heightfieldMesh(cells);
     double wall = 0, cpu = 0;
     if (what == "bake") {
-        nm::bake::Settings s;
+        nm::bake::BakeOptions s;
         s.width = s.height = 512;
         s.space = nm::bake::Space::Object;
         const suite::Timer t;

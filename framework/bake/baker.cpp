@@ -83,7 +83,7 @@ RayAnswer intersectOne(const RayScene& scene, const glm::vec3& origin, const glm
 
 class TileBaker {
 public:
-    TileBaker(const Mesh& low, const RayScene& high, const std::vector<HighTriangle>& triangles, const Settings& settings,
+    TileBaker(const Mesh& low, const RayScene& high, const std::vector<HighTriangle>& triangles, const BakeOptions& settings,
               const UvRaster& raster, Maps& maps)
         : low_(low), high_(high), triangles_(triangles), settings_(settings), raster_(raster), maps_(maps),
           pattern_(settings.sampleOffsets.empty() ? texelSamplePattern(settings.samples) : settings.sampleOffsets) {
@@ -509,7 +509,7 @@ private:
     const Mesh& low_;
     const RayScene& high_;
     const std::vector<HighTriangle>& triangles_;
-    const Settings& settings_;
+    const BakeOptions& settings_;
     const UvRaster& raster_;
     Maps& maps_;
     std::vector<glm::vec2> pattern_;
@@ -537,7 +537,7 @@ void addStats(Stats& into, const Stats& s) {
     into.degenerateFrames += s.degenerateFrames;
 }
 
-void checkSettings(const Mesh& low, const Settings& s) {
+void checkSettings(const Mesh& low, const BakeOptions& s) {
     if (s.width < 1 || s.height < 1 || s.width > 32768 || s.height > 32768)
         throw Error(fmt::format("bake: the map size {}x{} is outside 1..32768", s.width, s.height));
     if (s.samples < 1 || s.samples > 1024) throw Error(fmt::format("bake: {} samples per texel is outside 1..1024", s.samples));
@@ -586,7 +586,7 @@ const Mesh& PreparedHigh::mesh() const { return *impl_->mesh; }
 
 namespace {
 
-Maps emptyMaps(const Settings& settings, int width, int height) {
+Maps emptyMaps(const BakeOptions& settings, int width, int height) {
     Maps maps;
     maps.width = width;
     maps.height = height;
@@ -610,7 +610,7 @@ const Mesh& withNormals(const Mesh& mesh, Mesh& copy) {
 namespace {
 
 // A bake from a prepared high-poly side, or from `highIn` prepared while the uvs rasterise.
-Maps bakeWith(const Mesh& lowIn, const PreparedHigh* preparedIn, const Mesh* highIn, const Settings& settings, Stats* statsOut) {
+Maps bakeWith(const Mesh& lowIn, const PreparedHigh* preparedIn, const Mesh* highIn, const BakeOptions& settings, Stats* statsOut) {
     const auto start = std::chrono::steady_clock::now();
     checkSettings(lowIn, settings);
     Mesh lowCopy;
@@ -668,15 +668,15 @@ Maps bakeWith(const Mesh& lowIn, const PreparedHigh* preparedIn, const Mesh* hig
 
 }  // namespace
 
-Maps bake(const Mesh& low, const Mesh& high, const Settings& settings, Stats* stats) {
+Maps bake(const Mesh& low, const Mesh& high, const BakeOptions& settings, Stats* stats) {
     return bakeWith(low, nullptr, &high, settings, stats);
 }
 
-Maps bake(const Mesh& low, const PreparedHigh& high, const Settings& settings, Stats* stats) {
+Maps bake(const Mesh& low, const PreparedHigh& high, const BakeOptions& settings, Stats* stats) {
     return bakeWith(low, &high, nullptr, settings, stats);
 }
 
-Maps bakeTexels(const Mesh& lowIn, const PreparedHigh& high, const Settings& settings, const UvRaster& raster,
+Maps bakeTexels(const Mesh& lowIn, const PreparedHigh& high, const BakeOptions& settings, const UvRaster& raster,
                 const std::vector<glm::ivec2>& texels, Stats* statsOut) {
     const auto start = std::chrono::steady_clock::now();
     checkSettings(lowIn, settings);

@@ -27,7 +27,7 @@ enum class HitRule {
     NormalClosestToLowRes,       // b
 };
 
-struct Settings {
+struct BakeOptions {
     int width = 512;
     int height = 512;
     Space space = Space::Tangent;
@@ -101,7 +101,7 @@ struct Maps {
 // Throws nm::Error when the low-poly mesh has no uvs, when tangent space is asked for and the low-poly
 // mesh has no tangent frames, or when a setting is out of range. Meshes without normals get smooth
 // area-weighted vertex normals (nm::computeSmoothNormals).
-Maps bake(const Mesh& low, const Mesh& high, const Settings& settings, Stats* stats = nullptr);
+Maps bake(const Mesh& low, const Mesh& high, const BakeOptions& settings, Stats* stats = nullptr);
 
 struct UvRaster;
 
@@ -124,13 +124,13 @@ private:
 };
 
 // bake() with a high-poly side prepared before (no BVH build).
-Maps bake(const Mesh& low, const PreparedHigh& high, const Settings& settings, Stats* stats = nullptr);
+Maps bake(const Mesh& low, const PreparedHigh& high, const BakeOptions& settings, Stats* stats = nullptr);
 
 // Bakes only `texels` of the map `settings` describes (its width x height), with the values a full
 // bake() writes there before dilation (every texel is a pure function of its coordinates). The result
 // is one row: texel k of the list is pixel (k, 0); coverage 0 where the raster has no owner or no
 // sample was usable. `raster` must be rasterizeUvs(low, settings.width, settings.height, settings.conservative).
-Maps bakeTexels(const Mesh& low, const PreparedHigh& high, const Settings& settings, const UvRaster& raster,
+Maps bakeTexels(const Mesh& low, const PreparedHigh& high, const BakeOptions& settings, const UvRaster& raster,
                 const std::vector<glm::ivec2>& texels, Stats* stats = nullptr);
 
 // n -> n * 0.5 + 0.5, with `background` where coverage is 0. Alpha (when `alpha` is not empty) is

@@ -136,7 +136,7 @@ AssetError measureWith(const Mesh& low, const ErrorProbe& probe, int width, int 
     return summarise(angles, gaps);
 }
 
-std::uint64_t gpuBytes(std::size_t triangles, std::size_t vertices, int size, const Settings& s) {
+std::uint64_t gpuBytes(std::size_t triangles, std::size_t vertices, int size, const BakeOptions& s) {
     // Position, normal, tangent (with sign) and uv in float: 48 bytes a vertex; 32-bit indices.
     const std::uint64_t mesh = 48ull * vertices + 12ull * triangles;
     const std::uint64_t texels = static_cast<std::uint64_t>(size) * static_cast<std::uint64_t>(size);
@@ -345,7 +345,7 @@ namespace {
 // it keeps at a time.
 class Calibrator {
 public:
-    Calibrator(const PreparedHigh& high, const LowPolyMaker& makeLow, const Settings& settings, const CalibrationOptions& options)
+    Calibrator(const PreparedHigh& high, const LowPolyMaker& makeLow, const BakeOptions& settings, const CalibrationOptions& options)
         : high_(high), makeLow_(makeLow), settings_(settings), options_(options) {}
 
     Calibration run() {
@@ -455,7 +455,7 @@ private:
             const std::shared_ptr<const Mesh> low = lowFor(p.budget, c.size);
             const ErrorProbe& probe = probeFor(*low);
             const SizedLayout& sized = layoutOf(*low, probe, c.size);
-            Settings s = settings_;
+            BakeOptions s = settings_;
             s.width = s.height = c.size;
             s.samples = c.samples;
             s.sampleOffsets.clear();
@@ -509,7 +509,7 @@ private:
         const SizedLayout& chosenLayout = layoutOf(low, probe, c.size);
         const std::vector<glm::ivec2> texels = rayTexels(low, probe, chosenLayout, c.size);
         auto bakeWith = [&](int rays) {
-            Settings s = settings_;
+            BakeOptions s = settings_;
             s.width = s.height = c.size;
             s.samples = c.samples;
             s.sampleOffsets.clear();
@@ -574,7 +574,7 @@ private:
 
     const PreparedHigh& high_;
     const LowPolyMaker& makeLow_;
-    const Settings& settings_;
+    const BakeOptions& settings_;
     const CalibrationOptions& options_;
     std::map<std::pair<std::size_t, int>, std::shared_ptr<const Mesh>> lows_;
     std::map<const Mesh*, ErrorProbe> probes_;
@@ -584,7 +584,7 @@ private:
 
 }  // namespace
 
-Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, const Settings& settings,
+Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, const BakeOptions& settings,
                       const CalibrationOptions& options) {
     // Every parallel loop of the calibration (probes, sparse bakes) honours settings.threads.
     tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::info::default_concurrency());

@@ -114,7 +114,7 @@ using LowPolyMaker = std::function<std::shared_ptr<const Mesh>(std::size_t trian
 // increasing cost (gpuBytes, then bakeRays) and the first whose error's upper bound is under the target
 // wins: the cheapest that meets it, so a tighter target never picks a cheaper configuration.
 // Throws nm::Error on a non-positive target or empty candidate lists.
-Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, const Settings& settings,
+Calibration calibrate(const PreparedHigh& high, const LowPolyMaker& makeLow, const BakeOptions& settings,
                       const CalibrationOptions& options);
 
 }  // namespace nm::bake

@@ -5,7 +5,7 @@
 //    and tangent per pixel, the baker inverts the interpolated (tangent, bitangent, unit normal) frame.
 //  - MikkTSpace: nm::computeMikkTSpaceTangents (glTF, Blender, Unity, ...); the renderer decodes with
 //    the unnormalised interpolated normal and tangent, bitangent = sign * cross(N, T) per pixel, and the
-//    baker solves exactly that basis (bake::Settings::tangents).
+//    baker solves exactly that basis (bake::BakeOptions::tangents).
 #include <cstdint>
 #include <filesystem>
 #include <string>

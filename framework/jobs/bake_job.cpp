@@ -23,7 +23,7 @@ Mesh readChecked(const std::filesystem::path& path) {
 
 BakeReport runBake(const BakeJob& job) {
     BakeReport report;
-    bake::Settings& s = report.settings;
+    bake::BakeOptions& s = report.settings;
     s = job.settings;
     s.displacement = !job.displacementOut.empty();
 

@@ -22,7 +22,7 @@ struct BakeJob {
     std::filesystem::path displacementOut;  // empty: none
     // Map size, space, rays, hit rules, threads. settings.tangents is replaced by `tangents`, settings.cage
     // by the cage read from `cage`, settings.displacement by whether displacementOut is set.
-    bake::Settings settings;
+    bake::BakeOptions settings;
     std::optional<TangentConvention> tangents;  // nullopt: the one the low-poly's frames were made in
     bool sixteenBit = false;                    // 16-bit PNG outputs
 
@@ -37,7 +37,7 @@ struct BakeJob {
 
 struct BakeReport {
     bake::Stats stats;
-    bake::Settings settings;         // as baked: chosen size, samples and rays; the tangent convention used
+    bake::BakeOptions settings;         // as baked: chosen size, samples and rays; the tangent convention used
     float displacementRange = 0.0f;  // the distance 0 and 1 stand for in an 8/16-bit displacement map
     std::optional<bake::Calibration> calibration;
 };

@@ -48,8 +48,8 @@ std::vector<std::size_t> budgetsBelow(std::size_t highTriangles) {
     return out;
 }
 
-bake::Settings bakeSettings(const PipelineJob& job) {
-    bake::Settings settings;
+bake::BakeOptions bakeSettings(const PipelineJob& job) {
+    bake::BakeOptions settings;
     settings.width = settings.height = job.unwrap.size;
     settings.space = bake::Space::Tangent;
     settings.tangents = TangentConvention::MikkTSpace;  // the exact inverse of the glTF (MikkTSpace) decode
@@ -61,7 +61,7 @@ bake::Settings bakeSettings(const PipelineJob& job) {
 }
 
 // Map files beside the asset; the glTF refers to them by name.
-GltfMaterialMaps writeMaps(const std::filesystem::path& asset, const bake::Maps& maps, const bake::Settings& settings) {
+GltfMaterialMaps writeMaps(const std::filesystem::path& asset, const bake::Maps& maps, const bake::BakeOptions& settings) {
     GltfMaterialMaps material;
     const std::filesystem::path normalPath = beside(asset, "_normal.png");
     writeImage(normalPath, bake::encodeVectors(maps.normals, maps.coverage, glm::vec3(0.5f, 0.5f, 1.0f)));
@@ -85,7 +85,7 @@ PipelineReport runPipeline(const PipelineJob& job) {
     stages.done("read", fmt::format("{}: {} triangles", job.input.string(), high.triangleCount()));
 
     UnwrapOptions unwrap = job.unwrap;
-    bake::Settings settings = bakeSettings(job);
+    bake::BakeOptions settings = bakeSettings(job);
     LowPolyCandidates candidates(high, job.simplify, unwrap);
     std::shared_ptr<const Mesh> lowPtr;
     std::unique_ptr<bake::PreparedHigh> prepared;

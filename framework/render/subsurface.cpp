@@ -16,7 +16,7 @@ namespace {
 constexpr int kVertexRow = 1024;
 }
 
-SubsurfaceTransfer::SubsurfaceTransfer(Renderer& renderer, const Mesh& mesh, const SubsurfaceSettings& settings)
+SubsurfaceTransfer::SubsurfaceTransfer(Renderer& renderer, const Mesh& mesh, const SubsurfaceOptions& settings)
     : settings_(settings), vertexCount_(mesh.positions.size()) {
     if (settings.layoutSize < 4 || settings.layoutSize > 1024)
         throw Error(fmt::format("subsurface: layout size {} out of range (4..1024)", settings.layoutSize));

@@ -24,7 +24,7 @@ class Renderer;
 struct Camera;
 struct Lighting;
 
-struct SubsurfaceSettings {
+struct SubsurfaceOptions {
     int layoutSize = 64;            // uv-layout passes are layoutSize^2 texels
     float meanFreePath = 0.15f;     // l, in object units: how far light travels under the surface
     glm::vec3 albedo{0.95f, 0.50f, 0.40f};  // colour the scattered light takes on (skin-like)
@@ -33,16 +33,16 @@ struct SubsurfaceSettings {
 class SubsurfaceTransfer {
 public:
     // Runs the position pass with `renderer` (whose mesh must be `mesh`) and builds the table.
-    SubsurfaceTransfer(Renderer& renderer, const Mesh& mesh, const SubsurfaceSettings& settings = {});
+    SubsurfaceTransfer(Renderer& renderer, const Mesh& mesh, const SubsurfaceOptions& settings = {});
     // Per-vertex scattered light from a uv-layout light image (layoutSize^2, alpha = covered), as
     // the "subsurface-vertex-light" texture: RGB, rows of up to 1024 vertices, values in [0,1].
     Image gather(const Image& lightLayout) const;
     std::size_t sampleCount() const { return samples_.size(); }
     std::size_t vertexCount() const { return vertexCount_; }
-    const SubsurfaceSettings& settings() const { return settings_; }
+    const SubsurfaceOptions& settings() const { return settings_; }
 
 private:
-    SubsurfaceSettings settings_;
+    SubsurfaceOptions settings_;
     std::size_t vertexCount_ = 0;
     std::vector<std::size_t> samples_;  // texel index (y * size + x) of each sample
     std::vector<float> weights_;        // vertexCount x samples, row-major

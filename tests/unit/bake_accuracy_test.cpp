@@ -63,7 +63,7 @@ ErrorStats measure(const Scene& s, const nm::Image& image, nm::bake::Space space
 
 ErrorStats bakeAndMeasure(nm::bake::Space space, nm::PixelFormat format, const char* file, int size = 256) {
     const Scene s = sineScene();
-    nm::bake::Settings settings;
+    nm::bake::BakeOptions settings;
     settings.width = settings.height = size;
     settings.space = space;
     nm::bake::Stats stats;
@@ -120,7 +120,7 @@ TEST(BakeAccuracy, MirroredTangentFrameDecodesThroughItsFrame) {
     Scene s = sineScene();
     for (auto& uv : s.low.uvs) uv.x = 1.0f - uv.x;
     for (auto& t : s.low.tangents) t = glm::vec4(-glm::vec3(t), -1.0f);
-    nm::bake::Settings settings;
+    nm::bake::BakeOptions settings;
     settings.width = settings.height = 64;
     settings.space = nm::bake::Space::Tangent;
     const nm::bake::Maps maps = nm::bake::bake(s.low, s.high, settings);
@@ -144,7 +144,7 @@ TEST(BakeAccuracy, TangentMapDecodesToTheObjectMapOnTheBunny) {
     nm::Mesh low = nm::readMesh(nm::test::sharedData("models/bunny-low-4800.obj"));
     const nm::Mesh high = nm::readMesh(nm::test::sharedData("models/stanford-bunny.obj"));
     nm::computeTangentFrames(low);
-    nm::bake::Settings s;
+    nm::bake::BakeOptions s;
     s.width = s.height = 256;
     s.dilate = 0;
     s.space = nm::bake::Space::Object;

@@ -10,8 +10,8 @@
 
 namespace {
 
-nm::bake::Settings occlusionSettings(int size, int rays) {
-    nm::bake::Settings s;
+nm::bake::BakeOptions occlusionSettings(int size, int rays) {
+    nm::bake::BakeOptions s;
     s.width = s.height = size;
     s.space = nm::bake::Space::Object;
     s.occlusionRays = rays;
@@ -119,7 +119,7 @@ TEST(BakeOcclusion, BentNormalLeansAwayFromWall) {
 TEST(BakeOcclusion, RaysFromInsideClosedSphereNeverEscape) {
     const nm::Mesh low = nm::test::flatPlane(-0.3f, -0.3f, 0.3f, 0.3f);
     const nm::Mesh high = nm::test::closedSphere(24, 1.0f, true);
-    nm::bake::Settings s = occlusionSettings(48, 581);
+    nm::bake::BakeOptions s = occlusionSettings(48, 581);
     s.bentRays = 0;
     nm::bake::Stats stats;
     const nm::bake::Maps maps = nm::bake::bake(low, high, s, &stats);

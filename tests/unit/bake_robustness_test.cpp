@@ -25,7 +25,7 @@ nm::Mesh bumpyHigh() {
 }
 
 nm::bake::Maps bakeWithThreads(int threads) {
-    nm::bake::Settings s;
+    nm::bake::BakeOptions s;
     s.width = s.height = 96;
     s.space = nm::bake::Space::Tangent;
     s.samples = 5;
@@ -138,7 +138,7 @@ TEST(BakeRobustness, DegenerateTrianglesNeverGiveNaN) {
     // A zero-area high-poly triangle too.
     high.indices.insert(high.indices.end(), {0, 0, 0});
     for (auto space : {nm::bake::Space::Object, nm::bake::Space::Tangent}) {
-        nm::bake::Settings s;
+        nm::bake::BakeOptions s;
         s.width = s.height = 64;
         s.space = space;
         s.samples = 10;
@@ -163,7 +163,7 @@ TEST(BakeRobustness, DegenerateTrianglesNeverGiveNaN) {
 TEST(BakeRobustness, MissesFallBackToTheLowPolyNormalAndAreCounted) {
     const nm::Mesh low = nm::test::flatPlane(0, 0, 1, 1);
     const nm::Mesh high = nm::test::flatPlane(5, 5, 6, 6);  // nowhere near
-    nm::bake::Settings s;
+    nm::bake::BakeOptions s;
     s.width = s.height = 8;
     s.space = nm::bake::Space::Object;
     nm::bake::Stats stats;
@@ -176,11 +176,11 @@ TEST(BakeRobustness, MissesFallBackToTheLowPolyNormalAndAreCounted) {
 TEST(BakeRobustness, MaxDistanceAndFrontOnlyChooseHits) {
     const nm::Mesh low = nm::test::flatPlane(0, 0, 1, 1);
     const nm::Mesh high = surfacesBelowAndAbove();
-    nm::bake::Settings s;
+    nm::bake::BakeOptions s;
     s.width = s.height = 4;
     s.space = nm::bake::Space::Object;
     s.displacement = true;
-    auto first = [&](const nm::bake::Settings& settings) {
+    auto first = [&](const nm::bake::BakeOptions& settings) {
         const nm::bake::Maps m = nm::bake::bake(low, high, settings);
         return std::pair{glm::vec3(m.normals.at(1, 1)[0], m.normals.at(1, 1)[1], m.normals.at(1, 1)[2]),
                          *m.displacement.at(1, 1)};
@@ -212,7 +212,7 @@ TEST(BakeRobustness, MaxDistanceAndFrontOnlyChooseHits) {
 TEST(BakeRobustness, CageRaysStartOnTheCageAndGoThroughTheSurface) {
     const nm::Mesh low = nm::test::flatPlane(0, 0, 1, 1);
     const nm::Mesh high = surfacesBelowAndAbove();
-    nm::bake::Settings s;
+    nm::bake::BakeOptions s;
     s.width = s.height = 4;
     s.space = nm::bake::Space::Object;
     s.displacement = true;
@@ -349,7 +349,7 @@ TEST(BakeRobustness, HugeOffsetsAndTinyScales) {
         nm::test::transformMesh(high, glm::mat3(scale), offset);
         for (auto& n : high.normals) n = glm::normalize(n);
         for (auto& n : low.normals) n = glm::normalize(n);
-        nm::bake::Settings s;
+        nm::bake::BakeOptions s;
         s.width = s.height = 32;
         s.space = nm::bake::Space::Object;
         s.occlusionRays = 16;

@@ -93,7 +93,7 @@ TEST(BakeSphere, BumpySphereMatchesAnalyticNormalsInObjectAndTangentSpace) {
     nm::Mesh low = latLongSphere(24, 48);
     nm::computeTangentFrames(low);
     const nm::Mesh high = bumpySphere(160);
-    nm::bake::Settings s;
+    nm::bake::BakeOptions s;
     s.width = s.height = 256;
     s.dilate = 0;
     s.space = nm::bake::Space::Object;

@@ -72,8 +72,8 @@ std::shared_ptr<const nm::Mesh> makeLow(std::size_t triangles, int size) {
     return slot;
 }
 
-nm::bake::Settings settings() {
-    nm::bake::Settings s;
+nm::bake::BakeOptions settings() {
+    nm::bake::BakeOptions s;
     s.space = nm::bake::Space::Tangent;
     s.tangents = nm::TangentConvention::MikkTSpace;  // as nmkit pipeline bakes
     s.dilate = 2;
@@ -201,7 +201,7 @@ TEST(Calibrate, ChosenConfigurationMeetsTargetAgainstAnalyticTruth) {
     for (double target : {3.0, 1.5, 1.0}) {
         const nm::bake::Calibration c = nm::bake::calibrate(preparedHigh(), makeLow, settings(), options(target));
         ASSERT_TRUE(c.reached) << c.report;
-        nm::bake::Settings s = settings();
+        nm::bake::BakeOptions s = settings();
         s.width = s.height = c.chosen.size;
         s.samples = c.chosen.samples;
         const nm::bake::Maps maps = nm::bake::bake(*c.chosenLow, high(), s);
@@ -224,7 +224,7 @@ TEST(Calibrate, SparseBakeGivesTheFullBakesError) {
     for (const nm::bake::Candidate& candidate : c.candidates) {
         if (candidate.samples != 5) continue;
         const auto low = makeLow(candidate.budget, candidate.size);
-        nm::bake::Settings s = settings();
+        nm::bake::BakeOptions s = settings();
         s.width = s.height = candidate.size;
         s.samples = candidate.samples;
         const nm::bake::Maps maps = nm::bake::bake(*low, high(), s);
@@ -246,7 +246,7 @@ TEST(Calibrate, UnreachableTargetSaysSoAndPicksTheLowestError) {
 }
 
 TEST(Calibrate, OcclusionRaysFallWithTheTargetAndTighterNeedsMore) {
-    nm::bake::Settings s = settings();
+    nm::bake::BakeOptions s = settings();
     s.occlusionRays = s.bentRays = 1;  // asked for; the calibration chooses the count
     int previous = 0;
     for (double rmse : {0.2, 0.05, 0.02, 0.01}) {

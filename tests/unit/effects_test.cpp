@@ -665,7 +665,7 @@ TEST(TangentSpace, AgreesWithObjectSpaceOnMapsBakedFromTheSameHighPoly) {
     scene.mesh = nm::readMesh(nm::test::sharedData("models/bunny-low-4800.obj"));
     nm::computeTangentFrames(scene.mesh);
     const nm::Mesh high = nm::readMesh(nm::test::sharedData("models/stanford-bunny.obj"));
-    nm::bake::Settings settings;
+    nm::bake::BakeOptions settings;
     settings.width = settings.height = 256;
     const auto tangent = nm::bake::bake(scene.mesh, high, settings);
     settings.space = nm::bake::Space::Object;

@@ -89,8 +89,8 @@ nm::Mesh highPlane() {
     return m;
 }
 
-nm::bake::Settings settingsFor(const nm::Mesh& high, nm::TangentConvention convention, int size, int dilate) {
-    nm::bake::Settings s;
+nm::bake::BakeOptions settingsFor(const nm::Mesh& high, nm::TangentConvention convention, int size, int dilate) {
+    nm::bake::BakeOptions s;
     s.width = s.height = size;
     s.space = nm::bake::Space::Tangent;
     s.tangents = convention;
@@ -244,7 +244,7 @@ TEST(MikkTSpaceRoundTrip, BakedMapDecodesToTheHighPolyNormal) {
 TEST(MikkTSpaceRoundTrip, SingularBasisFallsBackAndIsCounted) {
     Fixture f;
     for (std::size_t v = 0; v < f.low.vertexCount(); ++v) f.low.tangents[v] = glm::vec4(f.low.normals[v], 1.0f);
-    nm::bake::Settings s = settingsFor(f.high, nm::TangentConvention::MikkTSpace, 32, 0);
+    nm::bake::BakeOptions s = settingsFor(f.high, nm::TangentConvention::MikkTSpace, 32, 0);
     nm::bake::Stats stats;
     const nm::bake::Maps maps = nm::bake::bake(f.low, f.high, s, &stats);
     EXPECT_EQ(stats.degenerateFrames, stats.samples);
@@ -284,9 +284,9 @@ nm::Image renderField(const nm::Mesh& mesh, const nm::render::Scene& material, c
 // variant on the same map does not.
 TEST(MikkTSpaceRoundTrip, RenderMatchesObjectSpace) {
     Fixture f;
-    nm::bake::Settings tangentSettings = settingsFor(f.high, nm::TangentConvention::MikkTSpace, 512, 8);
+    nm::bake::BakeOptions tangentSettings = settingsFor(f.high, nm::TangentConvention::MikkTSpace, 512, 8);
     const nm::bake::Maps tangent = nm::bake::bake(f.low, f.high, tangentSettings);
-    nm::bake::Settings objectSettings = tangentSettings;
+    nm::bake::BakeOptions objectSettings = tangentSettings;
     objectSettings.space = nm::bake::Space::Object;
     // An object-space map cannot be mirrored: the reference uses the same surface with its own charts.
     const nm::Mesh unmirrored = lowPolyField(false);

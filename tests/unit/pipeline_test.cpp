@@ -66,7 +66,7 @@ TEST(Pipeline, HighPolyTorusBecomesAGltfAssetWithMaps) {
         ASSERT_EQ(map->height, 128);
     }
     // The reference: an object-space bake of the same high-poly onto the exported low-poly, in process.
-    nm::bake::Settings settings;
+    nm::bake::BakeOptions settings;
     settings.width = settings.height = 128;
     settings.space = nm::bake::Space::Object;
     const nm::bake::Maps reference = nm::bake::bake(asset, nm::readMesh(dir / "high.ply"), settings);

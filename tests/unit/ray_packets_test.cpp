@@ -132,7 +132,7 @@ TEST(RayPackets, TinyMapsBakeOcclusionAndBentNormalsExactly) {
     for (const auto& [w, h] : {std::pair{1, 1}, {2, 1}, {1, 2}, {2, 2}, {3, 1}, {3, 2}}) {
         for (const bool inside : {false, true}) {
             SCOPED_TRACE(std::to_string(w) + "x" + std::to_string(h) + (inside ? " inside a sphere" : " open sky"));
-            nm::bake::Settings s;
+            nm::bake::BakeOptions s;
             s.width = w;
             s.height = h;
             s.space = nm::bake::Space::Object;

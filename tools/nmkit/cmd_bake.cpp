@@ -65,7 +65,7 @@ struct CommandLine {
     std::string space = "tangent", tie = "normal";
     nm::TangentConvention tangents = nm::TangentConvention::Nmkit;
     bool tangentsAuto = true;
-    nm::bake::Settings s;  // width and height set by resolve()
+    nm::bake::BakeOptions s;  // width and height set by resolve()
 };
 
 nm::ArgParser declareOptions(const char* program, CommandLine& c) {
@@ -198,7 +198,7 @@ std::optional<BakeCommand> parseCommand(int argc, char** argv) {
 // The statistics: one JSON object on stdout with --json, else one line on stderr.
 void printReport(const nm::jobs::BakeReport& r, bool json) {
     const nm::bake::Stats& stats = r.stats;
-    const nm::bake::Settings& s = r.settings;
+    const nm::bake::BakeOptions& s = r.settings;
     if (json) {
         std::printf("{\"width\": %d, \"height\": %d, \"texels\": %llu, \"covered_texels\": %llu, \"dilated_texels\": %llu, "
                     "\"samples\": %llu, \"rays\": %llu, \"hits\": %llu, \"misses\": %llu, \"occlusion_rays\": %llu, "

@@ -241,9 +241,9 @@ void printProgress(double fraction) {
 }
 
 // ATI's letters as bake settings: cutoff, edge copy, space, samples, hit rules, dilation, rays.
-nm::bake::Settings settingsFor(const Options& o) {
+nm::bake::BakeOptions settingsFor(const Options& o) {
     const std::string& f = o.flags;
-    nm::bake::Settings s;
+    nm::bake::BakeOptions s;
     s.width = o.width;
     s.height = o.height;
     s.maxDistance = o.maxDistance;
@@ -298,7 +298,7 @@ nm::bake::Settings settingsFor(const Options& o) {
 }
 
 // The high-res normal bent by the height map's slopes through the high-res model's own frames.
-void perturbByHeightMap(const Options& o, nm::Mesh& high, BumpMap& bump, nm::bake::Settings& s) {
+void perturbByHeightMap(const Options& o, nm::Mesh& high, BumpMap& bump, nm::bake::BakeOptions& s) {
     if (!high.hasUvs()) nm::fail(o.high, "the high-res model has no texture coordinates for the height map");
     bump = bumpFromHeights(nm::readImage(o.heightMap), o.heightScale);
     computeAtiFrames(high);
@@ -324,7 +324,7 @@ void placeUvsForAti(const std::vector<glm::vec2>& atiUvs, int width, int height,
 }
 
 // The map and, with m / M, its mip chain down to 1x1 (re-baked per level, or 2x2 box filtered).
-void bakeLevels(const Options& o, nm::Mesh& low, const nm::Mesh& high, nm::bake::Settings& s) {
+void bakeLevels(const Options& o, nm::Mesh& low, const nm::Mesh& high, nm::bake::BakeOptions& s) {
     const std::string& f = o.flags;
     const bool silent = has(f, 'Q'), bent = s.bentRays > 0, occlusion = s.occlusionRays > 0;
     const bool sixteen = has(f, 'h') || has(f, 'H') || has(f, 'i');
@@ -382,7 +382,7 @@ int run(int argc, char** argv) {
     if (!low.hasUvs()) nm::fail(o.low, "the low-res model has no texture coordinates");
     nm::Mesh high = nm::readMesh(o.high);
     nm::validate(high, o.high);
-    nm::bake::Settings s = settingsFor(o);
+    nm::bake::BakeOptions s = settingsFor(o);
     if (s.space == nm::bake::Space::Tangent) computeAtiFrames(low);
     BumpMap bump;
     if (!o.heightMap.empty()) perturbByHeightMap(o, high, bump, s);
