@@ -72,7 +72,7 @@ void renderFrames(benchmark::State& state, const nm::render::Scene* scene, const
 }
 
 // The default scene with only the named maps, so the material turns on only their features.
-nm::render::Scene ringWith(std::initializer_list<const char*> roles) {
+nm::render::Scene ringWith(const std::vector<std::string>& roles) {
     return nm::render::withOnlyMaps(*defaultScene(), roles);
 }
 

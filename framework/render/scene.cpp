@@ -7,14 +7,14 @@
 
 namespace nm::render {
 
-Scene withOnlyMaps(const Scene& scene, std::initializer_list<const char*> roles) {
+Scene withOnlyMaps(const Scene& scene, const std::vector<std::string>& roles) {
     Scene s;
     s.name = scene.name;
     s.mesh = scene.mesh;
     s.defaultYawDeg = scene.defaultYawDeg;
     s.defaultPitchDeg = scene.defaultPitchDeg;
     s.tangents = scene.tangents;
-    for (std::string r : roles) {
+    for (const std::string& r : roles) {
         if (r == "normal-map") s.normalMap = scene.normalMap;
         if (r == "tangent-normal-map") s.tangentNormalMap = scene.tangentNormalMap;
         if (r == "detail-map") s.detailMap = scene.detailMap;

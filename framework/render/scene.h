@@ -40,7 +40,7 @@ struct Scene {
 
 // A copy of `scene` keeping only the maps whose roles are named (e.g. "tangent-normal-map"), so a
 // material turns on only those features; the environment is dropped too unless "environment" is named.
-Scene withOnlyMaps(const Scene& scene, std::initializer_list<const char*> roles);
+Scene withOnlyMaps(const Scene& scene, const std::vector<std::string>& roles);
 
 // Uploads every map the scene has under its role, its environment's SH irradiance, and its tangent
 // convention.

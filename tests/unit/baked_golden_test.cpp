@@ -19,6 +19,7 @@
 #include "support/image_compare.h"
 #include "support/run_tool.h"
 #include "support/test_data.h"
+#include "support/shared.h"
 
 namespace {
 
@@ -26,19 +27,16 @@ using nm::test::quote;
 
 constexpr int kWidth = 256, kHeight = 192;
 // As render_test.cpp's goldens: llvmpipe is deterministic, the slack lets another Mesa/LLVM round edges.
-const nm::test::ImageTolerance kGoldenTolerance{4, 0.002, 0.15};
+using nm::test::kGoldenTolerance;
 
-nm::gl::Context& context() {
-    static auto c = nm::gl::createOffscreenContext(kWidth, kHeight, 4);
-    return *c;
-}
+nm::gl::Context& context() { return nm::test::offscreenContext(kWidth, kHeight, 4); }
 
 nm::render::Camera cameraFor(const nm::render::Scene& s) {
     return nm::render::Camera::fit(s.mesh, float(kWidth) / kHeight, s.defaultYawDeg, s.defaultPitchDeg);
 }
 
 // `scene` with only `roles` bound, through `effect`'s variant for them, seen from `framing`'s camera.
-nm::Image render(const nm::render::Scene& scene, std::initializer_list<const char*> roles, const std::string& effect,
+nm::Image render(const nm::render::Scene& scene, const std::vector<std::string>& roles, const std::string& effect,
                  const nm::render::Camera& camera) {
     const nm::render::Scene s = nm::render::withOnlyMaps(scene, roles);
     nm::render::Renderer renderer(context());

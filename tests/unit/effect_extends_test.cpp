@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "render/effect.h"
+#include "support/shared.h"
 #include "support/test_data.h"
 
 namespace {
@@ -14,12 +15,7 @@ namespace {
 void writeText(const std::filesystem::path& path, const std::string& text) { std::ofstream(path) << text; }
 
 std::string errorOf(const std::filesystem::path& file) {
-    try {
-        nm::render::parseEffect(file);
-    } catch (const nm::Error& e) {
-        return e.what();
-    }
-    return "(no error)";
+    return nm::test::errorOf([&] { nm::render::parseEffect(file); });
 }
 
 const nm::render::EffectDescription::Feature* feature(const nm::render::EffectDescription& e, const std::string& name) {

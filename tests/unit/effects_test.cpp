@@ -2,6 +2,10 @@
 // bent-normal): SH irradiance against analytic cases, the shader math against a CPU evaluation,
 // tangent- vs object-space agreement, variants that compile and upload only what they use, goldens.
 #include <cmath>
+#include <vector>
+#include <set>
+#include <algorithm>
+#include <optional>
 #include <fstream>
 #include <numbers>
 #include <sys/wait.h>
@@ -22,6 +26,7 @@
 #include "support/image_compare.h"
 #include "support/run_tool.h"
 #include "support/test_data.h"
+#include "support/shared.h"
 
 namespace {
 
@@ -29,29 +34,19 @@ using nm::render::Attribute;
 
 constexpr int kWidth = 256, kHeight = 192;
 // Same reasoning and numbers as render_test.cpp's goldens.
-const nm::test::ImageTolerance kGoldenTolerance{4, 0.002, 0.15};
+using nm::test::kGoldenTolerance;
 
-nm::gl::Context& context() {
-    static auto c = nm::gl::createOffscreenContext(kWidth, kHeight, 4);
-    return *c;
-}
+nm::gl::Context& context() { return nm::test::offscreenContext(kWidth, kHeight, 4); }
 
 const nm::render::Scene& ring() {
     static const nm::render::Scene scene = nm::render::defaultScene();
     return scene;
 }
 
-std::string errorOf(const std::function<void()>& fn) {
-    try {
-        fn();
-    } catch (const nm::Error& e) {
-        return e.what();
-    }
-    return "";
-}
+using nm::test::errorOf;
 
 // The ring with only the maps named (so the material turns on only their features).
-nm::render::Scene ringWith(std::initializer_list<const char*> roles) {
+nm::render::Scene ringWith(const std::vector<std::string>& roles) {
     return nm::render::withOnlyMaps(ring(), roles);
 }
 
@@ -479,37 +474,41 @@ TEST(EffectFeatures, BentNormalsChangeTheEnvironmentLighting) {
 
 // --- goldens (regenerate with scripts/update-goldens.sh) ------------------------------------------
 
-TEST(RenderGolden, DefaultSceneTangentSpace) {
-    EXPECT_TRUE(nm::test::matchesGolden(render(ringWith({"tangent-normal-map"}), "tangent-space"),
-                                        "default-scene-tangent-space", kGoldenTolerance));
+// The tangent-space effects on the ring, one row each: effect, the maps it gets, the variant when not
+// the material's, the golden.
+struct EffectGolden {
+    const char* effect;
+    std::vector<std::string> roles;
+    std::optional<std::set<std::string>> variant;
+    const char* golden;
+};
+
+class EffectGoldens : public ::testing::TestWithParam<EffectGolden> {};
+
+TEST_P(EffectGoldens, MatchesItsGolden) {
+    const EffectGolden& g = GetParam();
+    const nm::Image image = render(ringWith(g.roles), g.effect, g.variant ? &*g.variant : nullptr);
+    EXPECT_TRUE(nm::test::matchesGolden(image, g.golden, kGoldenTolerance));
 }
 
-TEST(RenderGolden, DefaultSceneTangentSpacePixel) {
-    EXPECT_TRUE(nm::test::matchesGolden(render(ringWith({"tangent-normal-map"}), "tangent-space-pixel"),
-                                        "default-scene-tangent-space-pixel", kGoldenTolerance));
-}
-
-TEST(RenderGolden, DefaultSceneDetail) {
-    EXPECT_TRUE(nm::test::matchesGolden(render(ringWith({"tangent-normal-map", "detail-map"}), "detail"),
-                                        "default-scene-detail", kGoldenTolerance));
-}
-
-TEST(RenderGolden, DefaultSceneOcclusion) {
-    EXPECT_TRUE(nm::test::matchesGolden(render(ringWith({"tangent-normal-map", "occlusion-map"}), "occlusion"),
-                                        "default-scene-occlusion", kGoldenTolerance));
-}
-
-TEST(RenderGolden, DefaultSceneBentNormal) {
-    EXPECT_TRUE(nm::test::matchesGolden(
-        render(ringWith({"tangent-normal-map", "occlusion-map", "bent-normal-map"}), "bent-normal"),
-        "default-scene-bent-normal", kGoldenTolerance));
-}
-
-TEST(RenderGolden, DefaultScenePlainNormalEnvironment) {
-    const std::set<std::string> plainNormal{"SPECULAR", "PER_PIXEL_TBN", "ENVIRONMENT", "OCCLUSION_MAP"};
-    EXPECT_TRUE(nm::test::matchesGolden(render(ringWith({"tangent-normal-map", "occlusion-map"}), "bent-normal", &plainNormal),
-                                        "default-scene-plain-normal-environment", kGoldenTolerance));
-}
+INSTANTIATE_TEST_SUITE_P(
+    RenderGolden, EffectGoldens,
+    ::testing::Values(EffectGolden{"tangent-space", {"tangent-normal-map"}, std::nullopt, "default-scene-tangent-space"},
+                      EffectGolden{"tangent-space-pixel", {"tangent-normal-map"}, std::nullopt, "default-scene-tangent-space-pixel"},
+                      EffectGolden{"detail", {"tangent-normal-map", "detail-map"}, std::nullopt, "default-scene-detail"},
+                      EffectGolden{"occlusion", {"tangent-normal-map", "occlusion-map"}, std::nullopt, "default-scene-occlusion"},
+                      EffectGolden{"bent-normal", {"tangent-normal-map", "occlusion-map", "bent-normal-map"}, std::nullopt,
+                                   "default-scene-bent-normal"},
+                      // The environment at the plain normal: BENT_NORMAL off.
+                      EffectGolden{"bent-normal",
+                                   {"tangent-normal-map", "occlusion-map"},
+                                   std::set<std::string>{"SPECULAR", "PER_PIXEL_TBN", "ENVIRONMENT", "OCCLUSION_MAP"},
+                                   "default-scene-plain-normal-environment"}),
+    [](const ::testing::TestParamInfo<EffectGolden>& info) {
+        std::string name = info.param.golden;
+        std::replace(name.begin(), name.end(), '-', '_');
+        return name;
+    });
 
 // --- nmkit render with the new effects ------------------------------------------------------------
 

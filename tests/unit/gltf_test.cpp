@@ -9,6 +9,7 @@
 #include "io/image.h"
 #include "io/mesh_io.h"
 #include "support/test_data.h"
+#include "support/shared.h"
 
 namespace {
 
@@ -57,12 +58,7 @@ std::vector<float> rawFloats(const tinygltf::Model& model, int accessor) {
 }
 
 std::string errorOf(const std::filesystem::path& p) {
-    try {
-        nm::readGltf(p);
-    } catch (const nm::Error& e) {
-        return e.what();
-    }
-    return "";
+    return nm::test::errorOf([&] { nm::readGltf(p); });
 }
 
 // One triangle (in the z = 0 plane, normal +z, tangent +x) as a raw model, to place by nodes.

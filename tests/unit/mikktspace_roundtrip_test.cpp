@@ -20,6 +20,7 @@
 #include "support/image_compare.h"
 #include "support/run_tool.h"
 #include "support/test_data.h"
+#include "support/shared.h"
 
 namespace {
 
@@ -265,8 +266,7 @@ constexpr int kRenderWidth = 320, kRenderHeight = 320;
 
 nm::Image renderField(const nm::Mesh& mesh, const nm::render::Scene& material, const std::string& effect,
                       const std::set<std::string>* features) {
-    static auto context = nm::gl::createOffscreenContext(kRenderWidth, kRenderHeight, 4);
-    nm::render::Renderer renderer(*context);
+    nm::render::Renderer renderer(nm::test::offscreenContext(kRenderWidth, kRenderHeight, 4));
     renderer.setMesh(mesh);
     nm::render::bindMaterial(renderer, material);
     if (features) renderer.setEffect(effect, features);
@@ -339,9 +339,8 @@ TEST(MikkTSpaceRoundTrip, RenderMatchesObjectSpace) {
 // --- selection: glTF meshes decode the MikkTSpace way unless told otherwise ------------------------
 
 TEST(MikkTSpaceSelection, RendererConventionTurnsOnTheFeature) {
-    static auto context = nm::gl::createOffscreenContext(16, 16, 1);
     Fixture f;
-    nm::render::Renderer renderer(*context);
+    nm::render::Renderer renderer(nm::test::offscreenContext(16, 16, 1));
     renderer.setMesh(f.low);
     renderer.setTexture("tangent-normal-map", nm::Image(4, 4, 3, 0.5f));
     renderer.setEffectForMaterial("tangent-space-pixel");

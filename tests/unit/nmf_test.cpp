@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "io/nmf.h"
 #include "support/test_data.h"
+#include "support/shared.h"
 
 namespace {
 
@@ -19,12 +20,7 @@ void writeBytes(const std::filesystem::path& p, const std::vector<char>& bytes) 
 }
 
 std::string errorOf(const std::filesystem::path& p) {
-    try {
-        nm::readNmf(p);
-    } catch (const nm::Error& e) {
-        return e.what();
-    }
-    return "";
+    return nm::test::errorOf([&] { nm::readNmf(p); });
 }
 
 }  // namespace

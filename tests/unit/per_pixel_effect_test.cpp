@@ -9,15 +9,14 @@
 #include "gl/context.h"
 #include "render/camera.h"
 #include "render/renderer.h"
+#include "support/shared.h"
 
 namespace {
 
 constexpr int kSize = 160;
 
 nm::Image draw(const nm::Mesh& mesh, const char* effect) {
-    static auto context = nm::gl::createOffscreenContext(kSize, kSize, 1);
-    context->makeCurrent();
-    nm::render::Renderer renderer(*context);
+    nm::render::Renderer renderer(nm::test::offscreenContext(kSize, kSize, 1));
     renderer.setMesh(mesh);
     renderer.setEffect(effect);
     // The same camera for every mesh: framed on the unit sphere.

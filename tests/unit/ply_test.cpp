@@ -9,6 +9,7 @@
 #include "io/mesh_io.h"
 #include "io/ply.h"
 #include "support/test_data.h"
+#include "support/shared.h"
 
 namespace {
 
@@ -38,12 +39,7 @@ std::filesystem::path writeFile(const std::string& name, const std::string& cont
 }
 
 std::string errorOf(const std::filesystem::path& p) {
-    try {
-        nm::readPly(p);
-    } catch (const nm::Error& e) {
-        return e.what();
-    }
-    return "";
+    return nm::test::errorOf([&] { nm::readPly(p); });
 }
 
 // A unit quad (two triangles after triangulation) plus a triangle, as a binary file.

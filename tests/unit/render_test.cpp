@@ -1,5 +1,6 @@
 // Offscreen rendering on OSMesa/llvmpipe: golden images, readback and texture orientation,
 // effect-file errors naming file and line, and clean failures for bad inputs.
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 
@@ -17,6 +18,7 @@
 #include "support/image_compare.h"
 #include "support/run_tool.h"
 #include "support/test_data.h"
+#include "support/shared.h"
 
 namespace {
 
@@ -26,23 +28,12 @@ constexpr int kWidth = 256, kHeight = 192;
 // llvmpipe is deterministic (STACK.md pitfall 4): the same Mesa gives identical images, and CI runs
 // the same Debian 12 Mesa. The slack lets another Mesa/LLVM round edges differently: a channel may
 // differ by more than 4/255 on at most 0.2% of pixels, and the mean difference must stay under
-// 0.15/255 (uploading the procedural map at 8 instead of 16 bits already moves it by 0.23).
-const nm::test::ImageTolerance kGoldenTolerance{4, 0.002, 0.15};
+// 0.15/255 (support/shared.h).
+using nm::test::errorOf;
+using nm::test::kGoldenTolerance;
 
-nm::gl::Context& sharedContext() {
-    // 4 samples, as nmkit render uses by default.
-    static auto context = nm::gl::createOffscreenContext(kWidth, kHeight, 4);
-    return *context;
-}
-
-std::string errorOf(const std::function<void()>& fn) {
-    try {
-        fn();
-    } catch (const nm::Error& e) {
-        return e.what();
-    }
-    return "";
-}
+// 4 samples, as nmkit render uses by default.
+nm::gl::Context& sharedContext() { return nm::test::offscreenContext(kWidth, kHeight, 4); }
 
 void writeText(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
 
@@ -147,32 +138,36 @@ TEST(RenderTexture, VZeroSamplesTheBottomRowOfTheImage) {
     EXPECT_LT(out.at(kWidth / 2, bottom)[0], 0.05f);
 }
 
-TEST(RenderGolden, DefaultSceneObjectSpace) {
-    nm::Image image = renderScene(ringScene(), "object-space");
-    EXPECT_GT(coverage(image, nm::render::Lighting{}.background), 0.2) << "the ring should fill the frame";
-    EXPECT_TRUE(nm::test::matchesGolden(image, "default-scene-object-space", kGoldenTolerance));
+// The golden renders, one row each: scene, effect, golden, the share of the frame the object must cover.
+struct GoldenRender {
+    const char* golden;
+    bool car;  // ATI's car (shared data) instead of the built-in ring
+    const char* effect;
+    double minCoverage;
+};
+
+class RenderGolden : public ::testing::TestWithParam<GoldenRender> {};
+
+TEST_P(RenderGolden, MatchesItsGolden) {
+    const GoldenRender& g = GetParam();
+    if (g.car) NMKIT_REQUIRE_SHARED("ati/CarNormalsWS.tga");
+    const nm::Image image = renderScene(g.car ? carScene() : ringScene(), g.effect);
+    EXPECT_GT(coverage(image, nm::render::Lighting{}.background), g.minCoverage) << "the object should fill the frame";
+    EXPECT_TRUE(nm::test::matchesGolden(image, g.golden, kGoldenTolerance));
 }
 
-TEST(RenderGolden, DefaultSceneGouraud) {
-    nm::Image image = renderScene(ringScene(), "gouraud");
-    EXPECT_GT(coverage(image, nm::render::Lighting{}.background), 0.2);
-    EXPECT_TRUE(nm::test::matchesGolden(image, "default-scene-gouraud", kGoldenTolerance));
-}
+INSTANTIATE_TEST_SUITE_P(Scenes, RenderGolden,
+                         ::testing::Values(GoldenRender{"default-scene-object-space", false, "object-space", 0.2},
+                                           GoldenRender{"default-scene-gouraud", false, "gouraud", 0.2},
+                                           GoldenRender{"car-object-space", true, "object-space", 0.05},
+                                           GoldenRender{"car-gouraud", true, "gouraud", 0.05}),
+                         [](const ::testing::TestParamInfo<GoldenRender>& info) {
+                             std::string name = info.param.golden;
+                             std::replace(name.begin(), name.end(), '-', '_');
+                             return name;
+                         });
 
-TEST(RenderGolden, CarObjectSpace) {
-    NMKIT_REQUIRE_SHARED("ati/CarNormalsWS.tga");
-    nm::Image image = renderScene(carScene(), "object-space");
-    EXPECT_GT(coverage(image, nm::render::Lighting{}.background), 0.05);
-    EXPECT_TRUE(nm::test::matchesGolden(image, "car-object-space", kGoldenTolerance));
-}
-
-TEST(RenderGolden, CarGouraud) {
-    NMKIT_REQUIRE_SHARED("ati/CarLow.nmf");
-    nm::Image image = renderScene(carScene(), "gouraud");
-    EXPECT_TRUE(nm::test::matchesGolden(image, "car-gouraud", kGoldenTolerance));
-}
-
-TEST(RenderGolden, NormalMapChangesTheImage) {
+TEST(RenderedMaps, NormalMapChangesTheImage) {
     // The two effects must differ visibly: the map adds relief the mesh normals lack.
     const nm::test::ImageDifference d = nm::test::compareImages(renderScene(ringScene(), "object-space"),
                                                                 renderScene(ringScene(), "gouraud"), {});

@@ -1,0 +1,28 @@
+#include "support/shared.h"
+
+#include <map>
+#include <memory>
+#include <tuple>
+
+#include "core/error.h"
+
+namespace nm::test {
+
+std::string errorOf(const std::function<void()>& action) {
+    try {
+        action();
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "";
+}
+
+gl::Context& offscreenContext(int width, int height, int samples) {
+    static std::map<std::tuple<int, int, int>, std::unique_ptr<gl::Context>> contexts;
+    auto& context = contexts[{width, height, samples}];
+    if (!context) context = gl::createOffscreenContext(width, height, samples);
+    context->makeCurrent();
+    return *context;
+}
+
+}  // namespace nm::test
