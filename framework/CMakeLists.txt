@@ -39,13 +39,13 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/io/image.cpp PROPERTIES 
   "NMKIT_IMAGE_PLUGIN_PATH=\"$<TARGET_FILE:nmkit_image_oiio>\";NMKIT_IMAGE_PLUGIN_NAME=\"$<TARGET_FILE_NAME:nmkit_image_oiio>\"")
 
 nmkit_module(geometry nmkit_core meshoptimizer::meshoptimizer Eigen3::Eigen TBB::tbb)
-nmkit_module(bake nmkit_core nmkit_geometry embree TBB::tbb)
+nmkit_module(bake nmkit_core nmkit_geometry embree TBB::tbb nlohmann_json::nlohmann_json)
 # glfw and OSMesa only, never libGL: GL entry points come through one loader table (STACK.md pitfall 3).
 nmkit_module(gl nmkit_core glfw PkgConfig::OSMESA)
 nmkit_module(render nmkit_core nmkit_geometry nmkit_gl TBB::tbb)
 target_compile_definitions(nmkit_render PUBLIC NMKIT_EFFECTS_DIR="${NMKIT_EFFECTS_DIR}")
 # Whole jobs from files to files (the bake command's, the demos' bakes).
-nmkit_module(jobs nmkit_core nmkit_io nmkit_geometry nmkit_bake)
+nmkit_module(jobs nmkit_core nmkit_io nmkit_geometry nmkit_bake nlohmann_json::nlohmann_json)
 nmkit_module(app nmkit_core nmkit_io nmkit_geometry nmkit_gl nmkit_render)
 
 add_library(nmkit_framework INTERFACE)

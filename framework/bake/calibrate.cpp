@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
@@ -301,33 +302,36 @@ AssetError measureAssetError(const Mesh& low, const ErrorProbe& probe, const Map
 
 std::string Calibration::json() const {
     auto candidate = [](const Candidate& c) {
-        return fmt::format("{{\"triangles\": {}, \"size\": {}, \"samples\": {}, \"mean_degrees\": {:.4f}, "
-                           "\"upper_degrees\": {:.4f}, \"p95_degrees\": {:.4f}, \"gap_fraction\": {:.4f}, "
-                           "\"gpu_bytes\": {}, \"bake_rays\": {}, \"seconds\": {:.4f}}}",
-                           c.triangles, c.size, c.samples, c.error.meanDegrees, c.error.upperDegrees, c.error.p95Degrees,
-                           c.error.gapFraction, c.gpuBytes, c.bakeRays, c.seconds);
+        return nlohmann::ordered_json{{"triangles", c.triangles},
+                                      {"size", c.size},
+                                      {"samples", c.samples},
+                                      {"mean_degrees", c.error.meanDegrees},
+                                      {"upper_degrees", c.error.upperDegrees},
+                                      {"p95_degrees", c.error.p95Degrees},
+                                      {"gap_fraction", c.error.gapFraction},
+                                      {"gpu_bytes", c.gpuBytes},
+                                      {"bake_rays", c.bakeRays},
+                                      {"seconds", c.seconds}};
     };
-    std::string out = fmt::format("{{\"reached\": {}, \"chosen\": {}, \"candidates\": [", reached ? "true" : "false", candidate(chosen));
-    for (std::size_t i = 0; i < candidates.size(); ++i) out += (i ? ", " : "") + candidate(candidates[i]);
-    out += fmt::format("], \"rays\": {}, \"rays_reached\": {}, \"ray_candidates\": [", chosenRays, raysReached ? "true" : "false");
-    for (std::size_t i = 0; i < rayCandidates.size(); ++i)
-        out += fmt::format("{}{{\"rays\": {}, \"occlusion_rmse\": {:.5f}, \"bent_mean_degrees\": {:.4f}, \"bake_rays\": {}}}",
-                           i ? ", " : "", rayCandidates[i].rays, rayCandidates[i].occlusionRmse,
-                           rayCandidates[i].bentMeanDegrees, rayCandidates[i].bakeRays);
+    nlohmann::ordered_json out{{"reached", reached}, {"chosen", candidate(chosen)}, {"candidates", nlohmann::ordered_json::array()}};
+    for (const Candidate& c : candidates) out["candidates"].push_back(candidate(c));
+    out["rays"] = chosenRays;
+    out["rays_reached"] = raysReached;
+    out["ray_candidates"] = nlohmann::ordered_json::array();
+    for (const RayCandidate& r : rayCandidates)
+        out["ray_candidates"].push_back(
+            {{"rays", r.rays}, {"occlusion_rmse", r.occlusionRmse}, {"bent_mean_degrees", r.bentMeanDegrees}, {"bake_rays", r.bakeRays}});
     // The decision line, without its newline.
     const std::size_t lastLine = report.find_last_of('\n', report.size() >= 2 ? report.size() - 2 : 0);
     std::string why = report.substr(lastLine == std::string::npos ? 0 : lastLine + 1);
     while (!why.empty() && why.back() == '\n') why.pop_back();
-    std::string escaped;
-    for (char ch : why) {
-        if (ch == '"' || ch == '\\') escaped += '\\';
-        escaped += ch;
+    out["why"] = why;
+    out["seconds"] = seconds;
+    if (finalCheck) {
+        out["final_mean_degrees"] = finalCheck->meanDegrees;
+        out["final_p95_degrees"] = finalCheck->p95Degrees;
     }
-    out += fmt::format("], \"why\": \"{}\", \"seconds\": {:.4f}", escaped, seconds);
-    if (finalCheck)
-        out += fmt::format(", \"final_mean_degrees\": {:.4f}, \"final_p95_degrees\": {:.4f}", finalCheck->meanDegrees,
-                           finalCheck->p95Degrees);
-    return out + "}";
+    return out.dump();
 }
 
 AssetError checkFinishedAsset(const PreparedHigh& high, const Mesh& low, const Maps& maps, Space space,

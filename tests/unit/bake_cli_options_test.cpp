@@ -12,6 +12,7 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "bake_meshes.h"
 #include "io/gltf.h"
@@ -90,9 +91,16 @@ struct Bake {
     std::string json;
 };
 
-long long jsonNumber(const std::string& json, const std::string& key, std::size_t from = 0) {
-    const std::size_t at = json.find("\"" + key + "\": ", from);
-    return at == std::string::npos ? -1 : std::atoll(json.c_str() + at + key.size() + 4);
+// A whole number from `nmkit bake --json`'s object (-1 when it lacks the key).
+long long jsonNumber(const std::string& json, const std::string& key) {
+    const nlohmann::json parsed = nlohmann::json::parse(json);
+    return parsed.contains(key) ? parsed[key].get<long long>() : -1;
+}
+
+// The ray count the calibration chose (-1 without a calibration).
+long long calibratedRays(const std::string& json) {
+    const nlohmann::json parsed = nlohmann::json::parse(json);
+    return parsed.contains("calibration") ? parsed["calibration"]["rays"].get<long long>() : -1;
 }
 
 // `options` may name files in the case's folder as @/NAME.
@@ -182,9 +190,9 @@ Check layerAndDistance(Layer with, Layer base) {
     return [=](const Bake& w, const Bake& b) {
         layerChosen(with, base)(w, b);
         for (const auto& [bake, z] : {std::pair{&w, with.z}, std::pair{&b, base.z}}) {
-            const std::size_t at = bake->json.find("\"displacement_range\": ");
-            ASSERT_NE(at, std::string::npos) << bake->json;
-            EXPECT_NEAR(std::atof(bake->json.c_str() + at + 22), std::abs(z), 1e-5) << bake->json;
+            const nlohmann::json parsed = nlohmann::json::parse(bake->json);
+            ASSERT_TRUE(parsed.contains("displacement_range")) << bake->json;
+            EXPECT_NEAR(parsed["displacement_range"].get<double>(), std::abs(z), 1e-5) << bake->json;
             const nm::Image d = nm::readImage(bake->output.parent_path() / (bake->output.stem().string() + "_disp.png"));
             for (float v : d.pixels) ASSERT_EQ(v, z > 0.0f ? 1.0f : 0.0f) << "displacement " << z;
         }
@@ -267,9 +275,8 @@ const std::vector<OptionCase>& optionCases() {
          "--size 64 --dilate 0 --target-error 5 --calibration-points 512 --occlusion auto --16bit --target-occlusion-error 0.005",
          Input::Ring,
          [](const Bake& w, const Bake& b) {
-             ASSERT_NE(w.json.find("\"calibration\": "), std::string::npos) << w.json;
-             const long long loose = jsonNumber(w.json, "rays", w.json.find("\"calibration\": "));
-             const long long tight = jsonNumber(b.json, "rays", b.json.find("\"calibration\": "));
+             const long long loose = calibratedRays(w.json), tight = calibratedRays(b.json);
+             ASSERT_GT(loose, 0) << w.json;
              std::printf("  occlusion RMSE 0.05 -> %lld rays, 0.005 -> %lld rays, alpha RMS between them %.4f\n", loose,
                          tight, alphaRms(w.image, b.image));
              EXPECT_LT(loose, tight);
@@ -326,15 +333,14 @@ TEST(PipelineOcclusionAuto, ChoosesTheFewestRaysUnderTheTarget) {
             dir);
         ASSERT_EQ(run.status, 0) << run.output();
         const std::string& json = run.stdoutText;
-        const std::size_t list = json.find("\"ray_candidates\": [");
-        ASSERT_NE(list, std::string::npos) << json;
-        r.rays = jsonNumber(json, "rays", json.find("\"calibration\": "));
+        const nlohmann::json parsed = nlohmann::json::parse(json);
+        ASSERT_TRUE(parsed.contains("calibration") && parsed["calibration"].contains("ray_candidates")) << json;
+        r.rays = calibratedRays(json);
         const double target = r.target.empty() ? 0.02 : std::atof(r.target.c_str());
         // The candidates were tried from the fewest rays up: every one before the chosen is over the target.
         std::vector<std::pair<long long, double>> tried;
-        for (std::size_t at = json.find("{\"rays\": ", list); at != std::string::npos; at = json.find("{\"rays\": ", at + 1))
-            tried.emplace_back(jsonNumber(json, "rays", at),
-                               std::atof(json.c_str() + json.find("\"occlusion_rmse\": ", at) + 18));
+        for (const nlohmann::json& candidate : parsed["calibration"]["ray_candidates"])
+            tried.emplace_back(candidate["rays"].get<long long>(), candidate["occlusion_rmse"].get<double>());
         ASSERT_FALSE(tried.empty()) << json;
         EXPECT_EQ(tried.back().first, r.rays) << json;
         EXPECT_LT(tried.back().second, target) << json;

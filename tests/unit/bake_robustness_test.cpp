@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "bake/baker.h"
 #include "bake/uv_raster.h"
@@ -279,7 +280,7 @@ TEST(BakeCli, WritesEveryMapKind) {
                              " --displacement-out " + (dir / "disp.exr").string() + " --samples 5 --json --16bit";
     const auto run = runBake(args, dir);
     ASSERT_EQ(run.status, 0) << run.output();
-    EXPECT_NE(run.output().find("\"misses\": 0"), std::string::npos) << run.output();
+    EXPECT_EQ(nlohmann::json::parse(run.stdoutText)["misses"].get<int>(), 0) << run.output();
     // --16bit: each PNG's IHDR says 16 bits per sample (the byte after width and height).
     for (const char* f : {"n.png", "ao.png", "bent.png"}) {
         const std::vector<char> bytes = nm::test::readBytes(dir / f);

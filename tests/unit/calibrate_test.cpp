@@ -10,6 +10,7 @@
 #include <memory>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "bake/baker.h"
 #include "bake/calibrate.h"
@@ -242,7 +243,7 @@ TEST(Calibrate, UnreachableTargetSaysSoAndPicksTheLowestError) {
     EXPECT_EQ(c.candidates.size(), 18u);  // every candidate was tried
     for (const nm::bake::Candidate& other : c.candidates) EXPECT_LE(c.chosen.error.upperDegrees, other.error.upperDegrees);
     EXPECT_NE(c.report.find("target 0.01 deg NOT reached by any of the 18 candidates"), std::string::npos) << c.report;
-    EXPECT_NE(c.json().find("\"reached\": false"), std::string::npos);
+    EXPECT_FALSE(nlohmann::json::parse(c.json())["reached"].get<bool>());
 }
 
 TEST(Calibrate, OcclusionRaysFallWithTheTargetAndTighterNeedsMore) {
@@ -291,9 +292,9 @@ TEST(Calibrate, BakeCommandReportsItsChoice) {
 
     const nm::test::CliResult j = nm::test::runNmkit(args + " --json", dir);
     ASSERT_EQ(j.status, 0) << j.stderrText;
-    const std::string& json = j.stdoutText;
-    EXPECT_NE(json.find("\"calibration\": {\"reached\": true"), std::string::npos) << json;
-    EXPECT_NE(json.find("\"why\": \"chose 1000 triangles"), std::string::npos) << json;
+    const nlohmann::json json = nlohmann::json::parse(j.stdoutText);
+    EXPECT_TRUE(json["calibration"]["reached"].get<bool>()) << j.stdoutText;
+    EXPECT_EQ(json["calibration"]["why"].get<std::string>().rfind("chose 1000 triangles", 0), 0u) << j.stdoutText;
 }
 
 }  // namespace
@@ -309,17 +310,18 @@ TEST(Calibrate, PipelineCommandChoosesTheMapSize) {
                                                          " --triangles 2000 --calibration-points 1024 --target-error 0.4 --json -o " +
                                                          (dir / "a.gltf").string(), dir);
     ASSERT_EQ(r.status, 0) << r.stderrText;
-    const std::string& json = r.stdoutText;
-    EXPECT_EQ(json.rfind("{\"stages\": {\"read\": ", 0), 0u) << json;
-    EXPECT_NE(json.find("\"calibrate\": "), std::string::npos) << json;
-    EXPECT_NE(json.find("\"reached\": true, \"chosen\": {\"triangles\": "), std::string::npos) << json;
-    EXPECT_NE(json.find("\"final_mean_degrees\": "), std::string::npos) << json;
+    const nlohmann::ordered_json json = nlohmann::ordered_json::parse(r.stdoutText);
+    ASSERT_TRUE(json.contains("stages") && json.contains("calibration")) << r.stdoutText;
+    EXPECT_EQ(json["stages"].begin().key(), "read") << r.stdoutText;
+    EXPECT_TRUE(json["stages"].contains("calibrate")) << r.stdoutText;
+    const nlohmann::ordered_json& calibration = json["calibration"];
+    EXPECT_TRUE(calibration["reached"].get<bool>()) << r.stdoutText;
+    EXPECT_EQ(calibration.begin().key(), "reached");
+    EXPECT_TRUE(calibration["chosen"].contains("triangles")) << r.stdoutText;
+    EXPECT_TRUE(calibration.contains("final_mean_degrees")) << r.stdoutText;
     // 128^2 is too coarse for 0.4 deg on this field; the written normal map has the chosen size.
-    const std::size_t at = json.find("\"chosen\": {");
-    ASSERT_NE(at, std::string::npos);
-    const std::size_t sizeAt = json.find("\"size\": ", at);
-    const int size = std::atoi(json.c_str() + sizeAt + 8);
-    EXPECT_GT(size, 128) << json;
+    const int size = calibration["chosen"]["size"].get<int>();
+    EXPECT_GT(size, 128) << r.stdoutText;
     EXPECT_EQ(nm::readImage(dir / "a_normal.png").width, size);
 }
 

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "bake/baker.h"
 #include "bake/uv_raster.h"
@@ -120,9 +121,9 @@ TEST(Pipeline, HighPolyTorusBecomesAGltfAssetWithMaps) {
     EXPECT_LT(innerOcclusion / inner, outerOcclusion / outer - 0.1);
     EXPECT_LT(worstBentLength, 0.02f) << "unit bent normals, give or take 8-bit rounding";
     EXPECT_GT(innerBentTilt / inner, 5.0);
-    const std::string& json = run.stdoutText;
-    for (const char* stage : {"\"simplify\"", "\"unwrap\"", "\"bake\"", "\"export\"", "\"total\""})
-        EXPECT_NE(json.find(stage), std::string::npos) << json;
+    const nlohmann::json stages = nlohmann::json::parse(run.stdoutText);
+    for (const char* stage : {"read", "simplify", "unwrap", "tangents", "bake", "maps", "export", "total"})
+        EXPECT_TRUE(stages.contains(stage)) << run.stdoutText;
 }
 
 // --threads reaches every stage and changes nothing in the asset: the same bytes on one thread and two.

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 #include <unistd.h>
 
 #include "command.h"
@@ -200,17 +201,24 @@ void printReport(const nm::jobs::BakeReport& r, bool json) {
     const nm::bake::Stats& stats = r.stats;
     const nm::bake::BakeOptions& s = r.settings;
     if (json) {
-        std::printf("{\"width\": %d, \"height\": %d, \"texels\": %llu, \"covered_texels\": %llu, \"dilated_texels\": %llu, "
-                    "\"samples\": %llu, \"rays\": %llu, \"hits\": %llu, \"misses\": %llu, \"occlusion_rays\": %llu, "
-                    "\"escaped_rays\": %llu, \"degenerate_uv_triangles\": %llu, \"degenerate_frames\": %llu, "
-                    "\"tangents\": \"%s\", \"displacement_range\": %g, \"seconds\": %.4f%s}\n",
-                    s.width, s.height, (unsigned long long)stats.texels, (unsigned long long)stats.coveredTexels,
-                    (unsigned long long)stats.dilatedTexels, (unsigned long long)stats.samples,
-                    (unsigned long long)stats.rays, (unsigned long long)stats.hits, (unsigned long long)stats.misses,
-                    (unsigned long long)stats.occlusionRays, (unsigned long long)stats.escapedRays,
-                    (unsigned long long)stats.degenerateUvTriangles, (unsigned long long)stats.degenerateFrames,
-                    nm::tangentConventionName(s.tangents), static_cast<double>(r.displacementRange), stats.seconds,
-                    r.calibration ? (", \"calibration\": " + r.calibration->json()).c_str() : "");
+        nlohmann::ordered_json out{{"width", s.width},
+                                   {"height", s.height},
+                                   {"texels", stats.texels},
+                                   {"covered_texels", stats.coveredTexels},
+                                   {"dilated_texels", stats.dilatedTexels},
+                                   {"samples", stats.samples},
+                                   {"rays", stats.rays},
+                                   {"hits", stats.hits},
+                                   {"misses", stats.misses},
+                                   {"occlusion_rays", stats.occlusionRays},
+                                   {"escaped_rays", stats.escapedRays},
+                                   {"degenerate_uv_triangles", stats.degenerateUvTriangles},
+                                   {"degenerate_frames", stats.degenerateFrames},
+                                   {"tangents", nm::tangentConventionName(s.tangents)},
+                                   {"displacement_range", r.displacementRange},
+                                   {"seconds", stats.seconds}};
+        if (r.calibration) out["calibration"] = nlohmann::ordered_json::parse(r.calibration->json());
+        std::printf("%s\n", out.dump().c_str());
     } else {
         std::fprintf(stderr, "baked %dx%d: %llu texels covered, %llu hits, %llu misses, %.2f s\n", s.width, s.height,
                      (unsigned long long)stats.coveredTexels, (unsigned long long)stats.hits,

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
 #include "command.h"
@@ -20,14 +21,15 @@ namespace {
 constexpr int kPlaceholderRays = 261;
 
 // The stage timings as JSON ("total" last).
-std::string stagesJson(const std::vector<std::pair<std::string, double>>& stages) {
-    std::string out = "{";
+nlohmann::ordered_json stagesJson(const std::vector<std::pair<std::string, double>>& stages) {
+    nlohmann::ordered_json out;
     double total = 0.0;
-    for (const auto& [name, s] : stages) {
-        out += fmt::format("\"{}\": {:.4f}, ", name, s);
-        total += s;
+    for (const auto& [name, seconds] : stages) {
+        out[name] = seconds;
+        total += seconds;
     }
-    return out + fmt::format("\"total\": {:.4f}}}", total);
+    out["total"] = total;
+    return out;
 }
 
 int run(int argc, char** argv) {
@@ -107,9 +109,10 @@ int run(int argc, char** argv) {
     }
     const nm::jobs::PipelineReport report = nm::jobs::runPipeline(job);
     if (json) {
-        std::string out = stagesJson(report.stageSeconds);
-        if (report.calibration) out = "{\"stages\": " + out + ", \"calibration\": " + report.calibration->json() + "}";
-        std::printf("%s\n", out.c_str());
+        nlohmann::ordered_json out = stagesJson(report.stageSeconds);
+        if (report.calibration)
+            out = {{"stages", out}, {"calibration", nlohmann::ordered_json::parse(report.calibration->json())}};
+        std::printf("%s\n", out.dump().c_str());
     }
     return 0;
 }
