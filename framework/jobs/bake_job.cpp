@@ -49,19 +49,11 @@ BakeReport runBake(const BakeJob& job) {
 
     std::unique_ptr<bake::PreparedHigh> prepared;
     const int storedLevels = lowerExtension(job.normalsOut) == ".exr" ? 0 : job.sixteenBit ? 65535 : 255;
-    if (job.targetDegrees != 0.0) {
+    if (job.calibration.targetDegrees != 0.0) {
         prepared = std::make_unique<bake::PreparedHigh>(high);
-        bake::CalibrationOptions options;
-        options.targetDegrees = job.targetDegrees;
-        options.targetOcclusionRmse = job.targetOcclusionRmse;
-        options.chooseRays = job.chooseRays;
-        options.error.points = job.calibrationPoints;
-        if (job.sizeGiven) {
-            if (s.width != s.height) throw Error("--target-error: the calibration knows square maps only (give --size)");
-            options.sizes = {s.width};
-        } else {
-            options.sizes = {128, 256, 512, 1024, 2048};
-        }
+        if (job.calibration.sizeGiven && s.width != s.height)
+            throw Error("--target-error: the calibration knows square maps only (give --size)");
+        bake::CalibrationOptions options = calibrationOptions(job.calibration, s.width);
         if (job.samplesGiven) options.samples = {s.samples};
         options.error.quantisationLevels = storedLevels;
         const auto lowShared = std::shared_ptr<const Mesh>(&low, [](const Mesh*) {});  // the one layout
@@ -82,7 +74,7 @@ BakeReport runBake(const BakeJob& job) {
             *(report.calibration->finalCheck = bake::checkFinishedAsset(*prepared, low, maps, s.space, s.tangents, storedLevels));
         if (job.note)
             job.note(fmt::format("check: the finished map at {} other points: mean {:.3f} deg, p95 {:.2f} deg (target {:g})\n",
-                                 e.points, e.meanDegrees, e.p95Degrees, job.targetDegrees));
+                                 e.points, e.meanDegrees, e.p95Degrees, job.calibration.targetDegrees));
     }
 
     auto formatFor = [&](const std::filesystem::path& p) {

@@ -9,6 +9,7 @@
 
 #include "bake/baker.h"
 #include "bake/calibrate.h"
+#include "jobs/calibration_request.h"
 #include "geometry/tangent_convention.h"
 
 namespace nm::jobs {
@@ -26,12 +27,10 @@ struct BakeJob {
     std::optional<TangentConvention> tangents;  // nullopt: the one the low-poly's frames were made in
     bool sixteenBit = false;                    // 16-bit PNG outputs
 
-    // Calibration (targetDegrees > 0): the cheapest map size and samples/texel (and ray count with
-    // chooseRays) under the target; a size or samples given stay fixed.
-    double targetDegrees = 0.0;
-    double targetOcclusionRmse = 0.02;
-    int calibrationPoints = 4096;
-    bool sizeGiven = false, samplesGiven = false, chooseRays = false;
+    // Calibration (calibration.targetDegrees > 0): the cheapest map size and samples/texel (and ray
+    // count with chooseRays) under the target; a size or samples given stay fixed.
+    CalibrationRequest calibration;
+    bool samplesGiven = false;
     std::function<void(const std::string&)> note;  // the calibration's report and final check, when set
 };
 

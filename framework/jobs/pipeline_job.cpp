@@ -90,33 +90,25 @@ PipelineReport runPipeline(const PipelineJob& job) {
     std::shared_ptr<const Mesh> lowPtr;
     std::unique_ptr<bake::PreparedHigh> prepared;
     std::size_t budget = job.simplify.targetTriangles;
-    if (job.targetDegrees != 0.0) {
+    if (job.calibration.targetDegrees != 0.0) {
         prepared = std::make_unique<bake::PreparedHigh>(high);
-        bake::CalibrationOptions options;
-        options.targetDegrees = job.targetDegrees;
-        options.targetOcclusionRmse = job.targetOcclusionRmse;
-        options.chooseRays = job.chooseRays;
-        options.error.points = job.calibrationPoints;
+        bake::CalibrationOptions options = calibrationOptions(job.calibration, unwrap.size);
         options.triangles =
             job.trianglesGiven ? std::vector<std::size_t>{job.simplify.targetTriangles} : budgetsBelow(high.triangleCount());
-        if (job.sizeGiven)
-            options.sizes = {unwrap.size};
-        else
-            options.sizes = {128, 256, 512, 1024, 2048};
         const bake::Calibration& c =
             report.calibration.emplace(bake::calibrate(*prepared, std::ref(candidates), settings, options));
         if (job.note) job.note(c.report);
         lowPtr = c.chosenLow;
         unwrap.size = settings.width = settings.height = c.chosen.size;
         settings.samples = c.chosen.samples;
-        if (job.chooseRays) {
+        if (job.calibration.chooseRays) {
             if (settings.occlusionRays > 0) settings.occlusionRays = c.chosenRays;
             if (settings.bentRays > 0) settings.bentRays = c.chosenRays;
         }
         budget = c.chosen.budget;
         stages.done("calibrate", fmt::format("{} candidates, chose {} triangles, {}^2, {} samples/texel{}", c.candidates.size(),
                                              c.chosen.triangles, c.chosen.size, c.chosen.samples,
-                                             job.chooseRays ? fmt::format(", {} rays", c.chosenRays) : ""));
+                                             job.calibration.chooseRays ? fmt::format(", {} rays", c.chosenRays) : ""));
     }
     // With a calibration these ran inside it (its time); the lines say what was kept.
     const SimplifyResult& simple = candidates.simplified(budget);
@@ -146,7 +138,7 @@ PipelineReport runPipeline(const PipelineJob& job) {
         const bake::AssetError& e = *(report.calibration->finalCheck =
                                           bake::checkFinishedAsset(*prepared, low, maps, settings.space, settings.tangents, 255));
         stages.done("check", fmt::format("the finished asset at {} other points: mean {:.3f} deg, p95 {:.2f} deg (target {:.3g})",
-                                         e.points, e.meanDegrees, e.p95Degrees, job.targetDegrees));
+                                         e.points, e.meanDegrees, e.p95Degrees, job.calibration.targetDegrees));
     }
     const GltfMaterialMaps material = writeMaps(job.asset, maps, settings);
     const std::string folder = job.asset.parent_path().string();

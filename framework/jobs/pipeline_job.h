@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "bake/calibrate.h"
+#include "jobs/calibration_request.h"
 #include "geometry/simplify.h"
 #include "geometry/uv_atlas.h"
 
@@ -24,12 +25,10 @@ struct PipelineJob {
     bool bent = false;      // bent normals, with occlusionRays rays (or 261)
     int threads = 0;        // 0: all cores
 
-    // Calibration (targetDegrees > 0): the cheapest triangle budget, map size and samples/texel (and
-    // ray count with chooseRays) under the target; a budget or size given stays fixed.
-    double targetDegrees = 0.0;
-    double targetOcclusionRmse = 0.02;
-    int calibrationPoints = 4096;
-    bool trianglesGiven = false, sizeGiven = false, chooseRays = false;
+    // Calibration (calibration.targetDegrees > 0): the cheapest triangle budget, map size and
+    // samples/texel (and ray count with chooseRays) under the target; a budget or size given stays fixed.
+    CalibrationRequest calibration;
+    bool trianglesGiven = false;
 
     std::function<void(const std::string&)> note;  // the calibration's report, when set
     // Called as each stage ends, with its wall time and a line on what it did.

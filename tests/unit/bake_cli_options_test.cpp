@@ -120,17 +120,8 @@ Bake runBake(const Inputs& in, const std::string& options, const std::filesystem
     return b;
 }
 
-glm::vec3 decoded(const nm::Image& image, int x, int y) {
-    const float* p = image.at(x, y);
-    return glm::vec3(2.0f * p[0] - 1.0f, 2.0f * p[1] - 1.0f, 2.0f * p[2] - 1.0f);
-}
-
-double worstAngle(const nm::Image& image, const glm::vec3& expected) {
-    double worst = 0.0;
-    for (int y = 0; y < image.height; ++y)
-        for (int x = 0; x < image.width; ++x) worst = std::max(worst, nm::test::angleDegrees(decoded(image, x, y), expected));
-    return worst;
-}
+using nm::test::decoded;
+using nm::test::worstAngle;
 
 // The square of texels holding the chart's +Z (blue 1) against the object-space background (0.5).
 int filledSide(const nm::Image& image, int* count) {

@@ -1,11 +1,14 @@
 #pragma once
 // Flat high-poly layers over a low-poly plane, for the command-line tests of hit rules, cutoffs,
 // distances and occlusion: each layer has its own normal, so a baked texel tells which layer it came from.
+#include <algorithm>
 #include <cmath>
 #include <initializer_list>
 
 #include <glm/glm.hpp>
 
+#include "bake_meshes.h"
+#include "core/image.h"
 #include "core/mesh.h"
 
 namespace nm::test {
@@ -73,5 +76,19 @@ inline Mesh floorAndWall() {
 
 // The unoccluded fraction of the cosine-weighted hemisphere at distance d from an infinite wall of height h.
 inline double wallOcclusion(double d, double h) { return 0.5 + d / (2.0 * std::sqrt(d * d + h * h)); }
+
+// A baked texel's vector (n * 0.5 + 0.5 decoded).
+inline glm::vec3 decoded(const Image& image, int x, int y) {
+    const float* p = image.at(x, y);
+    return glm::vec3(2.0f * p[0] - 1.0f, 2.0f * p[1] - 1.0f, 2.0f * p[2] - 1.0f);
+}
+
+// The largest angle between any texel's decoded normal and `expected` (8-bit steps alone give ~0.4 deg).
+inline double worstAngle(const Image& image, const glm::vec3& expected) {
+    double worst = 0.0;
+    for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x) worst = std::max(worst, angleDegrees(decoded(image, x, y), expected));
+    return worst;
+}
 
 }  // namespace nm::test

@@ -143,18 +143,8 @@ Bake runNormalMapper(const Inputs& in, const std::string& flags, int width, int 
     return b;
 }
 
-glm::vec3 decoded(const nm::Image& image, int x, int y) {
-    const float* p = image.at(x, y);
-    return glm::vec3(2.0f * p[0] - 1.0f, 2.0f * p[1] - 1.0f, 2.0f * p[2] - 1.0f);
-}
-
-// The largest angle between any texel's decoded normal and `expected` (8-bit steps alone give ~0.4 deg).
-double worstAngle(const nm::Image& image, const glm::vec3& expected) {
-    double worst = 0.0;
-    for (int y = 0; y < image.height; ++y)
-        for (int x = 0; x < image.width; ++x) worst = std::max(worst, nm::test::angleDegrees(decoded(image, x, y), expected));
-    return worst;
-}
+using nm::test::decoded;
+using nm::test::worstAngle;
 
 // Texels that hold a baked or dilated normal: the chart's normal is +Z (blue 1), the background the
 // zero vector (0.5).

@@ -171,12 +171,9 @@ BakeCommand resolve(CommandLine c) {
     job.settings = c.s;
     if (!c.tangentsAuto) job.tangents = c.tangents;
     job.sixteenBit = c.sixteen;
-    job.targetDegrees = c.targetError;
-    job.targetOcclusionRmse = c.targetOcclusion;
-    job.calibrationPoints = c.calibrationPoints;
-    job.sizeGiven = c.size || c.width || c.height;
+    job.calibration = {c.targetError, c.targetOcclusion, c.calibrationPoints, c.occlusionAuto || c.bentAuto,
+                       c.size || c.width || c.height};
     job.samplesGiven = c.samplesGiven;
-    job.chooseRays = c.occlusionAuto || c.bentAuto;
     if (!c.json) job.note = [](const std::string& line) { std::fputs(line.c_str(), stderr); };
     return command;
 }

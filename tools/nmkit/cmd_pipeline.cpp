@@ -95,12 +95,8 @@ int run(int argc, char** argv) {
     job.occlusionRays = occlusionRays;
     job.bent = bent;
     job.threads = threads;
-    job.targetDegrees = targetError;
-    job.targetOcclusionRmse = targetOcclusion;
-    job.calibrationPoints = calibrationPoints;
+    job.calibration = {targetError, targetOcclusion, calibrationPoints, chooseRays, sizeGiven};
     job.trianglesGiven = trianglesGiven;
-    job.sizeGiven = sizeGiven;
-    job.chooseRays = chooseRays;
     if (!json) {
         job.note = [](const std::string& text) { std::fputs(text.c_str(), stderr); };
         job.stageDone = [](const std::string& name, double seconds, const std::string& detail) {
