@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "render/prepass.h"
 
 namespace nm::render {
 
@@ -178,6 +179,7 @@ private:
             declareParameter(line);
         } else if (key == "prepass") {
             expectArgs(line, 2, "prepass NAME ROLE");
+            if (!isKnownPrepass(words[1])) failAt(line, fmt::format("unknown prepass '{}' (expected subsurface)", words[1]));
             effect_.prepass = EffectDescription::Prepass{words[1], words[2]};
         } else {
             failAt(line, fmt::format("unknown keyword '{}' (expected effect, summary, extends, include, glsl, stage, feature, "

@@ -32,6 +32,8 @@ private:
 
 }  // namespace
 
+bool isKnownPrepass(const std::string& name) { return name == "subsurface"; }
+
 std::unique_ptr<Prepass> makePrepass(const EffectDescription& effect, Renderer& renderer, const Mesh& mesh,
                                      const std::string& meshName) {
     if (!effect.prepass) throw Error(fmt::format("effect '{}' declares no prepass", effect.name));

@@ -22,6 +22,9 @@ public:
     virtual void run(const Camera& camera, const Lighting& lighting) = 0;
 };
 
+// Whether the renderer has a prepass called `name` (the effect parser refuses others at their line).
+bool isKnownPrepass(const std::string& name);
+
 // The prepass `effect` declares, for `mesh` (the renderer's mesh; the prepass keeps a reference to
 // `renderer` only). Throws nm::Error naming `meshName` when the mesh has no uvs, or an unknown prepass.
 std::unique_ptr<Prepass> makePrepass(const EffectDescription& effect, Renderer& renderer, const Mesh& mesh,

@@ -138,4 +138,7 @@ TEST(EffectPrepass, TheSubsurfaceEffectDeclaresItsPassAndItsMap) {
     writeText(dir / "p.effect", "extends parent\nprepass\n");
     EXPECT_NE(errorOf(dir / "p.effect").find("p.effect:2: expected 'prepass NAME ROLE'"), std::string::npos)
         << errorOf(dir / "p.effect");
+    writeText(dir / "q.effect", "extends parent\nprepass glow glow-map\n");
+    EXPECT_NE(errorOf(dir / "q.effect").find("q.effect:2: unknown prepass 'glow' (expected subsurface)"), std::string::npos)
+        << errorOf(dir / "q.effect");
 }
