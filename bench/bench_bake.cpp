@@ -120,8 +120,12 @@ void traceAll(const nm::bake::RayScene& scene, const BareRays& rays, float sign,
     }
 }
 
-void bareEmbree(benchmark::State& state, const char* low, const char* high, int size, int occlusionRays, bool packets = false,
-                int width = 0) {
+// How bareEmbree casts hemisphere rays: streams of one texel's rays (incoherent or coherent flag), or
+// packets of 16 or 8 rays.
+enum class Hemisphere { Stream, CoherentStream, Packets16, Packets8 };
+
+void bareEmbree(benchmark::State& state, const char* low, const char* high, int size, int occlusionRays,
+                Hemisphere mode = Hemisphere::Stream, int width = 0) {
     const Pair& m = meshes(low, high);
     if (!m.ok) {
         state.SkipWithError("shared data not present");
@@ -176,12 +180,12 @@ void bareEmbree(benchmark::State& state, const char* low, const char* high, int 
             state.ResumeTiming();
             RTCIntersectContext context;
             rtcInitIntersectContext(&context);
-            context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+            context.flags = mode == Hemisphere::CoherentStream ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
             const std::size_t per = static_cast<std::size_t>(occlusionRays), texels = work.size() / per;
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, texels, 64), [&](const tbb::blocked_range<std::size_t>& r) {
                 const nm::bake::FlushToZeroScope flushToZero;
                 RTCIntersectContext ctx = context;
-                if (!packets) {
+                if (mode == Hemisphere::Stream || mode == Hemisphere::CoherentStream) {
                     // The same batching as the baker: one texel's rays per stream call.
                     for (std::size_t t = r.begin(); t != r.end(); ++t)
                         rtcOccluded1M(scene.scene(), &ctx, work.data() + t * per, static_cast<unsigned>(per), sizeof(RTCRay));
@@ -189,9 +193,10 @@ void bareEmbree(benchmark::State& state, const char* low, const char* high, int 
                 }
                 RTCRay16 p;
                 alignas(64) int valid[16];
+                const std::size_t lanes = mode == Hemisphere::Packets8 ? 8 : 16;
                 for (std::size_t t = r.begin(); t != r.end(); ++t)
-                    for (std::size_t f = 0; f < per; f += 16) {
-                        for (std::size_t j = 0; j < 16; ++j) {
+                    for (std::size_t f = 0; f < per; f += lanes) {
+                        for (std::size_t j = 0; j < lanes; ++j) {
                             valid[j] = f + j < per ? -1 : 0;
                             // An empty lane is still a well-formed ray: Embree's fallback for packets
                             // wider than the CPU's ignores the valid mask (see RayScene::intersect).
@@ -201,7 +206,18 @@ void bareEmbree(benchmark::State& state, const char* low, const char* high, int 
                             p.dir_x[j] = q.dir_x; p.dir_y[j] = q.dir_y; p.dir_z[j] = q.dir_z;
                             p.tnear[j] = q.tnear; p.tfar[j] = q.tfar; p.mask[j] = q.mask; p.time[j] = 0; p.flags[j] = 0; p.id[j] = 0;
                         }
-                        rtcOccluded16(valid, scene.scene(), &ctx, &p);
+                        if (lanes == 16) {
+                            rtcOccluded16(valid, scene.scene(), &ctx, &p);
+                            continue;
+                        }
+                        RTCRay8 p8;
+                        for (std::size_t j = 0; j < 8; ++j) {
+                            p8.org_x[j] = p.org_x[j]; p8.org_y[j] = p.org_y[j]; p8.org_z[j] = p.org_z[j];
+                            p8.dir_x[j] = p.dir_x[j]; p8.dir_y[j] = p.dir_y[j]; p8.dir_z[j] = p.dir_z[j];
+                            p8.tnear[j] = p.tnear[j]; p8.tfar[j] = p.tfar[j]; p8.mask[j] = p.mask[j];
+                            p8.time[j] = 0; p8.flags[j] = 0; p8.id[j] = 0;
+                        }
+                        rtcOccluded8(valid, scene.scene(), &ctx, &p8);
                     }
             });
             count += static_cast<double>(work.size());
@@ -227,10 +243,12 @@ BENCHMARK_CAPTURE(bakeCase, bunny_2048_object, kBunnyLow, kBunnyHigh, 2048, S::O
 BENCHMARK_CAPTURE(bakeCase, bunny_2048_tangent, kBunnyLow, kBunnyHigh, 2048, S::Tangent, 1, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(bareEmbree, bunny_1024_normal_rays, kBunnyLow, kBunnyHigh, 1024, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
 // The same rays always in 16-lane packets (before 2026-12: Embree splits them where the CPU has no AVX-512).
-BENCHMARK_CAPTURE(bareEmbree, bunny_1024_normal_rays_16_lanes, kBunnyLow, kBunnyHigh, 1024, 0, false, 16)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(bareEmbree, bunny_1024_normal_rays_16_lanes, kBunnyLow, kBunnyHigh, 1024, 0, Hemisphere::Stream, 16)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(bakeCase, bunny_256_object_ao261, kBunnyLow, kBunnyHigh, 256, S::Object, 1, 261)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK_CAPTURE(bareEmbree, bunny_256_ao261_rays, kBunnyLow, kBunnyHigh, 256, 261)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
-BENCHMARK_CAPTURE(bareEmbree, bunny_256_ao261_rays_packets16, kBunnyLow, kBunnyHigh, 256, 261, true)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(bareEmbree, bunny_256_ao261_rays_coherent, kBunnyLow, kBunnyHigh, 256, 261, Hemisphere::CoherentStream)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(bareEmbree, bunny_256_ao261_rays_packets8, kBunnyLow, kBunnyHigh, 256, 261, Hemisphere::Packets8)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(bareEmbree, bunny_256_ao261_rays_packets16, kBunnyLow, kBunnyHigh, 256, 261, Hemisphere::Packets16)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK_CAPTURE(bakeCase, bunny_1024_object_ao64, kBunnyLow, kBunnyHigh, 1024, S::Object, 1, 64)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK_CAPTURE(bakeCase, bunny_1024_tangent_ao261, kBunnyLow, kBunnyHigh, 1024, S::Tangent, 1, 261)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK_CAPTURE(bakeCase, bunny_1024_tangent_ao581, kBunnyLow, kBunnyHigh, 1024, S::Tangent, 1, 581)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);

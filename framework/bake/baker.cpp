@@ -74,8 +74,8 @@ public:
         : low_(low), high_(high), highMesh_(high.mesh()), highCurvature_(highCurvature), occluders_(occluders), triangleGroup_(triangleGroup), group_(group),
           settings_(settings), raster_(raster), maps_(maps),
           pattern_(settings.sampleOffsets.empty() ? texelSamplePattern(settings.samples) : settings.sampleOffsets) {
-        if (settings.occlusionRays > 0) occlusionPoints_ = hammersley(settings.occlusionRays);
-        if (settings.bentRays > 0 && settings.bentRays != settings.occlusionRays) bentPoints_ = hammersley(settings.bentRays);
+        if (settings.occlusionRays > 0) occlusionPattern_ = HemispherePattern(hammersley(settings.occlusionRays));
+        if (settings.bentRays > 0 && settings.bentRays != settings.occlusionRays) bentPattern_ = HemispherePattern(hammersley(settings.bentRays));
     }
 
     void bakeTile(int tx0, int ty0, int tx1, int ty1, Stats& stats) {
@@ -415,33 +415,58 @@ private:
         return safeNormalize(glm::vec3(glm::dot(v, t), glm::dot(v, b), glm::dot(v, s.normal)), fallback);
     }
 
-    // Fraction of cosine-weighted hemisphere rays that escape, and the sum of the escaping directions.
-    // Ray k starts from sample k % samples of the texel.
-    float hemisphere(std::size_t texel, const std::vector<glm::vec2>& points, std::uint32_t salt, glm::vec3& bentSum,
-                     Stats& stats) {
+    // Where sample k of a texel starts its hemisphere (or thickness) rays: the chosen hit, or the surface
+    // point where it missed, nudged off the surface, with a frame around the normal (reversed: into the
+    // surface). Not ok for an invalid sample or one Embree could not trace from.
+    struct RayStart {
+        glm::vec3 origin, tangent, bitangent, normal;
+        float tnear = 0.0f;
+        bool ok = false;
+    };
+
+    void prepareRayStarts(std::size_t texel, bool inward, float sceneExtent) {
         const std::size_t s = pattern_.size();
-        const auto [x, y] = texels_[texel];
-        const float shift1 = unitFloat(hashTexel(x, y, salt)), shift2 = unitFloat(hashTexel(x, y, salt ^ 0x5bd1e995U));
-        occlusionRays_.resize(points.size());
-        std::size_t cast = 0;
-        for (std::size_t k = 0; k < points.size(); ++k) {
-            const std::size_t si = texel * s + k % s;
-            const SurfaceSample& sample = samples_[si];
+        const float side = inward ? -1.0f : 1.0f;
+        starts_.resize(s);
+        for (std::size_t k = 0; k < s; ++k) {
+            RayStart& start = starts_[k];
+            const SurfaceSample& sample = samples_[texel * s + k];
+            start.ok = sample.valid;
             if (!sample.valid) continue;
-            const Hit& hit = hits_[si];
+            const Hit& hit = hits_[texel * s + k];
             const glm::vec3 origin = hit.found ? hit.position : sample.position;
-            const glm::vec3 normal = hit.found ? hit.normal : sample.normal;
-            const glm::vec3 offsetNormal = hit.found ? hit.geometric : sample.normal;
+            start.normal = side * (hit.found ? hit.normal : sample.normal);
+            const glm::vec3 offsetNormal = side * (hit.found ? hit.geometric : sample.normal);
             // Float error of the hit point grows with its coordinates and the distance travelled.
             const float magnitude = std::max({std::abs(origin.x), std::abs(origin.y), std::abs(origin.z)});
-            const float eps = 4e-6f * (magnitude + std::abs(hit.t)) + 1e-9f * occluders_.extent();
-            glm::vec3 t, b;
-            orthonormalBasis(normal, t, b);
-            const glm::vec3 local = cosineHemisphere(rotate01(points[k].x, shift1), rotate01(points[k].y, shift2));
-            const glm::vec3 dir = local.x * t + local.y * b + local.z * normal;
-            const glm::vec3 o = origin + eps * offsetNormal;
-            if (!embreeCanTrace(o, dir)) continue;
-            setRay(occlusionRays_[cast++], o, dir, eps, kInf, static_cast<unsigned>(k));
+            start.tnear = 4e-6f * (magnitude + std::abs(hit.t)) + 1e-9f * sceneExtent;
+            orthonormalBasis(start.normal, start.tangent, start.bitangent);
+            start.origin = origin + start.tnear * offsetNormal;
+            // A direction weights the frame's vectors by at most 1 each: this bounds every one of them.
+            start.ok = embreeCanTrace(start.origin, glm::abs(start.tangent) + glm::abs(start.bitangent) + glm::abs(start.normal));
+        }
+    }
+
+    glm::vec3 direction(const RayStart& start, const glm::vec3& local) const {
+        return local.x * start.tangent + local.y * start.bitangent + local.z * start.normal;
+    }
+
+    // Fraction of cosine-weighted hemisphere rays that escape, and the sum of the escaping directions.
+    // Ray k starts from sample k % samples of the texel.
+    float hemisphere(std::size_t texel, const HemispherePattern& pattern, std::uint32_t salt, glm::vec3& bentSum,
+                     Stats& stats) {
+        const auto [x, y] = texels_[texel];
+        const HemispherePattern::Rotation rotation =
+            HemispherePattern::rotation(unitFloat(hashTexel(x, y, salt)), unitFloat(hashTexel(x, y, salt ^ 0x5bd1e995U)));
+        prepareRayStarts(texel, false, occluders_.extent());
+        const std::size_t s = starts_.size();
+        occlusionRays_.resize(pattern.size());
+        std::size_t cast = 0;
+        for (std::size_t k = 0; k < pattern.size(); ++k) {
+            const RayStart& start = starts_[s == 1 ? 0 : k % s];
+            if (!start.ok) continue;
+            setRay(occlusionRays_[cast++], start.origin, direction(start, pattern.local(k, rotation)), start.tnear, kInf,
+                   static_cast<unsigned>(k));
         }
         if (cast == 0) return 1.0f;
         RTCIntersectContext context;
@@ -517,12 +542,12 @@ private:
         const bool shared = settings_.bentRays > 0 && settings_.bentRays == settings_.occlusionRays;
         if (settings_.occlusionRays > 0) {
             glm::vec3 bent(0.0f);
-            *maps_.occlusion.at(x, y) = hemisphere(i, occlusionPoints_, 0x243F6A88U, bent, stats);
+            *maps_.occlusion.at(x, y) = hemisphere(i, occlusionPattern_, 0x243F6A88U, bent, stats);
             if (shared) writeBent(x, y, bent, frameSample, normal);
         }
         if (settings_.bentRays > 0 && !shared) {
             glm::vec3 bent(0.0f);
-            hemisphere(i, bentPoints_, 0x85A308D3U, bent, stats);
+            hemisphere(i, bentPattern_, 0x85A308D3U, bent, stats);
             writeBent(x, y, bent, frameSample, normal);
         }
     }
@@ -574,32 +599,21 @@ private:
     // reversed high-poly normal), each capped at thicknessDistance, over that cap. Ray k starts from
     // sample k % samples of the texel, like the hemisphere rays.
     float thickness(std::size_t texel, Stats& stats) {
-        const std::size_t s = pattern_.size();
         const int count = settings_.thicknessRays;
-        if (thicknessPoints_.size() != static_cast<std::size_t>(count)) thicknessPoints_ = hammersley(count);
+        if (thicknessPattern_.size() != static_cast<std::size_t>(count)) thicknessPattern_ = HemispherePattern(hammersley(count));
         const float cap = settings_.thicknessDistance;
         const auto [x, y] = texels_[texel];
-        const float shift1 = unitFloat(hashTexel(x, y, 0x13198A2EU)), shift2 = unitFloat(hashTexel(x, y, 0x03707344U));
-        thicknessRays_.resize(thicknessPoints_.size());
+        const HemispherePattern::Rotation rotation =
+            HemispherePattern::rotation(unitFloat(hashTexel(x, y, 0x13198A2EU)), unitFloat(hashTexel(x, y, 0x03707344U)));
+        prepareRayStarts(texel, true, high_.extent());  // just inside, off the surface it starts on
+        const std::size_t s = starts_.size();
+        thicknessRays_.resize(thicknessPattern_.size());
         std::size_t cast = 0;
-        for (std::size_t k = 0; k < thicknessPoints_.size(); ++k) {
-            const std::size_t si = texel * s + k % s;
-            const SurfaceSample& sample = samples_[si];
-            if (!sample.valid) continue;
-            const Hit& hit = hits_[si];
-            const glm::vec3 origin = hit.found ? hit.position : sample.position;
-            const glm::vec3 inward = -(hit.found ? hit.normal : sample.normal);
-            const glm::vec3 offsetNormal = -(hit.found ? hit.geometric : sample.normal);
-            const float magnitude = std::max({std::abs(origin.x), std::abs(origin.y), std::abs(origin.z)});
-            const float eps = 4e-6f * (magnitude + std::abs(hit.t)) + 1e-9f * high_.extent();
-            glm::vec3 t, b;
-            orthonormalBasis(inward, t, b);
-            const glm::vec3 local =
-                cosineHemisphere(rotate01(thicknessPoints_[k].x, shift1), rotate01(thicknessPoints_[k].y, shift2));
-            const glm::vec3 dir = local.x * t + local.y * b + local.z * inward;
-            const glm::vec3 o = origin + eps * offsetNormal;  // just inside, off the surface it starts on
-            if (!embreeCanTrace(o, dir)) continue;
-            setRayHit(thicknessRays_[cast++], o, dir, eps, cap, static_cast<unsigned>(k));
+        for (std::size_t k = 0; k < thicknessPattern_.size(); ++k) {
+            const RayStart& start = starts_[s == 1 ? 0 : k % s];
+            if (!start.ok) continue;
+            setRayHit(thicknessRays_[cast++], start.origin, direction(start, thicknessPattern_.local(k, rotation)), start.tnear,
+                      cap, static_cast<unsigned>(k));
         }
         if (cast == 0) return 1.0f;
         RTCIntersectContext context;
@@ -626,7 +640,8 @@ private:
     const UvRaster& raster_;
     Maps& maps_;
     std::vector<glm::vec2> pattern_;
-    std::vector<glm::vec2> occlusionPoints_, bentPoints_;
+    HemispherePattern occlusionPattern_, bentPattern_;
+    std::vector<RayStart> starts_;
     // Per-tile scratch.
     std::vector<std::pair<int, int>> texels_, slots_;
     std::vector<SurfaceSample> samples_;
@@ -639,7 +654,7 @@ private:
     const RayScene* everything_ = nullptr;
     const std::vector<std::uint32_t>* everythingGroup_ = nullptr;
     // Thickness scratch (bakeExtras).
-    std::vector<glm::vec2> thicknessPoints_;
+    HemispherePattern thicknessPattern_;
     std::vector<RTCRayHit> thicknessRays_;
 };
 

@@ -13,6 +13,21 @@ std::vector<glm::vec2> hammersley(int count) {
     return points;
 }
 
+HemispherePattern::HemispherePattern(const std::vector<glm::vec2>& points) {
+    radial_.reserve(points.size());
+    azimuth_.reserve(points.size());
+    for (const glm::vec2& p : points) {
+        const double phi = 6.283185307179586 * p.y;
+        radial_.push_back(p.x);
+        azimuth_.emplace_back(static_cast<float>(std::cos(phi)), static_cast<float>(std::sin(phi)));
+    }
+}
+
+HemispherePattern::Rotation HemispherePattern::rotation(float shift1, float shift2) {
+    const double phi = 6.283185307179586 * shift2;
+    return {shift1, static_cast<float>(std::cos(phi)), static_cast<float>(std::sin(phi))};
+}
+
 std::vector<glm::vec2> texelSamplePattern(int count) {
     std::vector<glm::vec2> offsets{{0.0f, 0.0f}};
     if (count <= 1) return offsets;

@@ -1,6 +1,8 @@
 #pragma once
 // Deterministic sample patterns: every "random" number is a pure function of the texel and the sample
 // index, so a bake gives the same bytes for any thread count and on every run.
+#include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -48,6 +50,34 @@ inline glm::vec3 cosineHemisphere(float u1, float u2) {
     const float phi = 6.28318530717958647692f * u2;
     return {r * std::cos(phi), r * std::sin(phi), std::sqrt(1.0f - u1)};
 }
+
+// Cosine-weighted directions around +Z for a fixed point set, each texel's set rotated (Cranley-Patterson)
+// by its own shifts. The azimuth's shift is applied as a 2-D rotation of precomputed unit vectors, so a ray
+// costs two square roots instead of a sine and a cosine: local(k, rotation(s1, s2)) is
+// cosineHemisphere(rotate01(u1, s1), rotate01(u2, s2)) up to rounding.
+class HemispherePattern {
+public:
+    struct Rotation {
+        float shift1, cosine, sine;
+    };
+
+    HemispherePattern() = default;
+    explicit HemispherePattern(const std::vector<glm::vec2>& points);
+
+    std::size_t size() const { return radial_.size(); }
+    static Rotation rotation(float shift1, float shift2);
+
+    glm::vec3 local(std::size_t k, const Rotation& r) const {
+        const float u1 = rotate01(radial_[k], r.shift1);
+        const float radius = std::sqrt(u1);
+        const glm::vec2 a = azimuth_[k];
+        return {radius * (a.x * r.cosine - a.y * r.sine), radius * (a.y * r.cosine + a.x * r.sine), std::sqrt(1.0f - u1)};
+    }
+
+private:
+    std::vector<float> radial_;
+    std::vector<glm::vec2> azimuth_;  // (cos, sin) of 2 pi u2
+};
 
 // An orthonormal basis (t, b) around the unit vector n (Duff et al. 2017, branchless).
 inline void orthonormalBasis(const glm::vec3& n, glm::vec3& t, glm::vec3& b) {

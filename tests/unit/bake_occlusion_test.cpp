@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "bake/baker.h"
+#include "bake/sampling.h"
 #include "bake_meshes.h"
 
 namespace {
@@ -126,4 +127,32 @@ TEST(BakeOcclusion, RaysFromInsideClosedSphereNeverEscape) {
     EXPECT_EQ(stats.hits, 48u * 48u);
     EXPECT_EQ(stats.escapedRays, 0u) << "of " << stats.occlusionRays;
     for (float v : maps.occlusion.pixels) ASSERT_EQ(v, 0.0f);
+}
+
+// The table-driven directions are the sine/cosine formula's, and cosine-weighted: over the whole set,
+// E[z] = 2/3 and E[x] = E[y] = 0 (up to the set's own quadrature error).
+TEST(HemispherePattern, EqualsTheTrigonometricFormulaForEveryRotation) {
+    const std::vector<glm::vec2> points = nm::bake::hammersley(261);
+    const nm::bake::HemispherePattern pattern(points);
+    ASSERT_EQ(pattern.size(), points.size());
+    double worst = 0.0;
+    for (std::uint32_t texel = 0; texel < 64; ++texel) {
+        const float shift1 = nm::bake::unitFloat(nm::bake::hash32(2 * texel)), shift2 = nm::bake::unitFloat(nm::bake::hash32(2 * texel + 1));
+        const auto rotation = nm::bake::HemispherePattern::rotation(shift1, shift2);
+        glm::dvec3 mean(0.0);
+        for (std::size_t k = 0; k < points.size(); ++k) {
+            const glm::vec3 fast = pattern.local(k, rotation);
+            const glm::vec3 exact = nm::bake::cosineHemisphere(nm::bake::rotate01(points[k].x, shift1),
+                                                               nm::bake::rotate01(points[k].y, shift2));
+            worst = std::max(worst, double(glm::length(fast - exact)));
+            EXPECT_GT(fast.z, 0.0f);
+            EXPECT_NEAR(glm::length(fast), 1.0f, 1e-6f);
+            mean += glm::dvec3(fast);
+        }
+        mean /= double(points.size());
+        EXPECT_NEAR(mean.z, 2.0 / 3.0, 2e-3) << "texel " << texel;
+        EXPECT_NEAR(mean.x, 0.0, 1e-2) << "texel " << texel;
+        EXPECT_NEAR(mean.y, 0.0, 1e-2) << "texel " << texel;
+    }
+    EXPECT_LT(worst, 2e-6);
 }
