@@ -244,6 +244,8 @@ BENCHMARK_CAPTURE(bakeCase, bunny_2048_tangent, kBunnyLow, kBunnyHigh, 2048, S::
 BENCHMARK_CAPTURE(bareEmbree, bunny_1024_normal_rays, kBunnyLow, kBunnyHigh, 1024, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
 // The same rays always in 16-lane packets (before 2026-12: Embree splits them where the CPU has no AVX-512).
 BENCHMARK_CAPTURE(bareEmbree, bunny_1024_normal_rays_16_lanes, kBunnyLow, kBunnyHigh, 1024, 0, Hemisphere::Stream, 16)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(bareEmbree, bunny_1024_normal_rays_4_lanes, kBunnyLow, kBunnyHigh, 1024, 0, Hemisphere::Stream, 4)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(bareEmbree, bunny_1024_normal_rays_single, kBunnyLow, kBunnyHigh, 1024, 0, Hemisphere::Stream, 1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(bakeCase, bunny_256_object_ao261, kBunnyLow, kBunnyHigh, 256, S::Object, 1, 261)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK_CAPTURE(bareEmbree, bunny_256_ao261_rays, kBunnyLow, kBunnyHigh, 256, 261)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK_CAPTURE(bareEmbree, bunny_256_ao261_rays_coherent, kBunnyLow, kBunnyHigh, 256, 261, Hemisphere::CoherentStream)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);

@@ -234,14 +234,18 @@ private:
             queries_[i] = extruded ? RayQuery{s.inwardOrigin, s.inwardDirection, tfar} : RayQuery{s.position, s.normal, tfar};
         }
         high_.intersect(queries_.data(), n, answers_.data(), packetMemory_);
+        // Front hits once: the back rays are bounded by them, and they compete with the back hits.
+        for (std::size_t i = 0; i < n; ++i) {
+            const RayAnswer& f = answers_[i];
+            const SurfaceSample& s = samples_[i];
+            if (f.t < kInf) hits_[i] = extruded ? makeHit(f, s.inwardOrigin, s.inwardDirection, s) : makeHit(f, f.t, s);
+        }
         if (back) {
             // Behind, only hits no further than the one in front can win: bound the search by it.
+            const bool cutoff = settings_.minNormalCosine > -1.0f;
             for (std::size_t i = 0; i < n; ++i) {
                 const SurfaceSample& s = samples_[i];
-                const bool cutoff = settings_.minNormalCosine > -1.0f;
-                const float front = answers_[i].t < kInf && (!cutoff || accepted(makeHit(answers_[i], answers_[i].t, s), s.normal))
-                                        ? answers_[i].t
-                                        : settings_.maxDistance;
+                const float front = answers_[i].t < kInf && (!cutoff || accepted(hits_[i], s.normal)) ? answers_[i].t : settings_.maxDistance;
                 queries_[n + i] = {s.position, -s.normal, s.valid ? std::min(front, settings_.maxDistance) : -1.0f};
             }
             high_.intersect(queries_.data() + n, n, answers_.data() + n, packetMemory_);
@@ -251,7 +255,7 @@ private:
             stats.rays += back ? 2 : 1;
             const RayAnswer& f = answers_[i];
             const SurfaceSample& s = samples_[i];
-            Hit front = f.t < kInf ? (extruded ? makeHit(f, s.inwardOrigin, s.inwardDirection, s) : makeHit(f, f.t, s)) : Hit{};
+            Hit front = hits_[i];
             Hit behind;
             if (back && answers_[n + i].t < kInf) behind = makeHit(answers_[n + i], -answers_[n + i].t, s);
             // A hit facing away from the low-poly normal is skipped: walk on along that ray.
