@@ -455,21 +455,24 @@ private:
         return local.x * start.tangent + local.y * start.bitangent + local.z * start.normal;
     }
 
-    // Fraction of cosine-weighted hemisphere rays that escape, and the sum of the escaping directions.
-    // Ray k starts from sample k % samples of the texel.
-    float hemisphere(std::size_t texel, const HemispherePattern& pattern, std::uint32_t salt, glm::vec3& bentSum,
+    // Fraction of cosine-weighted hemisphere rays that escape, and the sum of the escaping directions
+    // (when bentSum is given). Ray k starts from sample k % samples of the texel.
+    float hemisphere(std::size_t texel, const HemispherePattern& pattern, std::uint32_t salt, glm::vec3* bentSum,
                      Stats& stats) {
         const auto [x, y] = texels_[texel];
         const HemispherePattern::Rotation rotation =
             HemispherePattern::rotation(unitFloat(hashTexel(x, y, salt)), unitFloat(hashTexel(x, y, salt ^ 0x5bd1e995U)));
         prepareRayStarts(texel, false, occluders_.extent());
-        const std::size_t s = starts_.size();
-        occlusionRays_.resize(pattern.size());
+        const std::size_t s = starts_.size(), n = pattern.size();
+        occlusionRays_.resize(n);
+        localDirections_.resize(3 * n);
+        float *lx = localDirections_.data(), *ly = lx + n, *lz = ly + n;
+        pattern.locals(rotation, lx, ly, lz);
         std::size_t cast = 0;
-        for (std::size_t k = 0; k < pattern.size(); ++k) {
+        for (std::size_t k = 0; k < n; ++k) {
             const RayStart& start = starts_[s == 1 ? 0 : k % s];
             if (!start.ok) continue;
-            setRay(occlusionRays_[cast++], start.origin, direction(start, pattern.local(k, rotation)), start.tnear, kInf,
+            setRay(occlusionRays_[cast++], start.origin, direction(start, glm::vec3(lx[k], ly[k], lz[k])), start.tnear, kInf,
                    static_cast<unsigned>(k));
         }
         if (cast == 0) return 1.0f;
@@ -478,12 +481,18 @@ private:
         context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
         rtcOccluded1M(occluders_.scene(), &context, occlusionRays_.data(), static_cast<unsigned>(cast), sizeof(RTCRay));
         std::size_t escaped = 0;
-        for (std::size_t k = 0; k < cast; ++k) {
-            const RTCRay& r = occlusionRays_[k];
-            if (r.tfar >= 0.0f) {
-                ++escaped;
-                bentSum += glm::vec3(r.dir_x, r.dir_y, r.dir_z);
+        if (bentSum) {
+            glm::vec3 sum(0.0f);  // in a register, and in ray order: the same bits for any thread count
+            for (std::size_t k = 0; k < cast; ++k) {
+                const RTCRay& r = occlusionRays_[k];
+                if (r.tfar >= 0.0f) {
+                    ++escaped;
+                    sum += glm::vec3(r.dir_x, r.dir_y, r.dir_z);
+                }
             }
+            *bentSum += sum;
+        } else {
+            for (std::size_t k = 0; k < cast; ++k) escaped += occlusionRays_[k].tfar >= 0.0f;
         }
         stats.occlusionRays += cast;
         stats.escapedRays += escaped;
@@ -546,12 +555,12 @@ private:
         const bool shared = settings_.bentRays > 0 && settings_.bentRays == settings_.occlusionRays;
         if (settings_.occlusionRays > 0) {
             glm::vec3 bent(0.0f);
-            *maps_.occlusion.at(x, y) = hemisphere(i, occlusionPattern_, 0x243F6A88U, bent, stats);
+            *maps_.occlusion.at(x, y) = hemisphere(i, occlusionPattern_, 0x243F6A88U, shared ? &bent : nullptr, stats);
             if (shared) writeBent(x, y, bent, frameSample, normal);
         }
         if (settings_.bentRays > 0 && !shared) {
             glm::vec3 bent(0.0f);
-            hemisphere(i, bentPattern_, 0x85A308D3U, bent, stats);
+            hemisphere(i, bentPattern_, 0x85A308D3U, &bent, stats);
             writeBent(x, y, bent, frameSample, normal);
         }
     }
@@ -646,6 +655,7 @@ private:
     std::vector<glm::vec2> pattern_;
     HemispherePattern occlusionPattern_, bentPattern_;
     std::vector<RayStart> starts_;
+    std::vector<float> localDirections_;  // x, y and z of a texel's hemisphere directions
     // Per-tile scratch.
     std::vector<std::pair<int, int>> texels_, slots_;
     std::vector<SurfaceSample> samples_;

@@ -70,13 +70,16 @@ public:
     glm::vec3 local(std::size_t k, const Rotation& r) const {
         const float u1 = rotate01(radial_[k], r.shift1);
         const float radius = std::sqrt(u1);
-        const glm::vec2 a = azimuth_[k];
-        return {radius * (a.x * r.cosine - a.y * r.sine), radius * (a.y * r.cosine + a.x * r.sine), std::sqrt(1.0f - u1)};
+        const float ax = azimuthCos_[k], ay = azimuthSin_[k];
+        return {radius * (ax * r.cosine - ay * r.sine), radius * (ay * r.cosine + ax * r.sine), std::sqrt(1.0f - u1)};
     }
+
+    // local(k, r) for every k, into three arrays of size(): one pass the compiler vectorises.
+    void locals(const Rotation& r, float* x, float* y, float* z) const;
 
 private:
     std::vector<float> radial_;
-    std::vector<glm::vec2> azimuth_;  // (cos, sin) of 2 pi u2
+    std::vector<float> azimuthCos_, azimuthSin_;  // of 2 pi u2
 };
 
 // An orthonormal basis (t, b) around the unit vector n (Duff et al. 2017, branchless).

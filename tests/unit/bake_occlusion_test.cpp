@@ -140,8 +140,13 @@ TEST(HemispherePattern, EqualsTheTrigonometricFormulaForEveryRotation) {
         const float shift1 = nm::bake::unitFloat(nm::bake::hash32(2 * texel)), shift2 = nm::bake::unitFloat(nm::bake::hash32(2 * texel + 1));
         const auto rotation = nm::bake::HemispherePattern::rotation(shift1, shift2);
         glm::dvec3 mean(0.0);
+        std::vector<float> x(points.size()), y(points.size()), z(points.size());
+        pattern.locals(rotation, x.data(), y.data(), z.data());
         for (std::size_t k = 0; k < points.size(); ++k) {
             const glm::vec3 fast = pattern.local(k, rotation);
+            EXPECT_FLOAT_EQ(x[k], fast.x);
+            EXPECT_FLOAT_EQ(y[k], fast.y);
+            EXPECT_FLOAT_EQ(z[k], fast.z);
             const glm::vec3 exact = nm::bake::cosineHemisphere(nm::bake::rotate01(points[k].x, shift1),
                                                                nm::bake::rotate01(points[k].y, shift2));
             worst = std::max(worst, double(glm::length(fast - exact)));
