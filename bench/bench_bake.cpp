@@ -63,12 +63,15 @@ void bakeCase(benchmark::State& state, const char* low, const char* high, int si
     s.samples = samples;
     s.occlusionRays = occlusionRays;
     nm::bake::Stats stats;
-    double texels = 0, rays = 0;
+    double texels = 0, rays = 0, traceSeconds = 0;
     for (auto _ : state) {
         benchmark::DoNotOptimize(nm::bake::bake(m.low, m.high, s, &stats));
         texels += static_cast<double>(stats.coveredTexels);
         rays += static_cast<double>(stats.rays + stats.occlusionRays);
+        traceSeconds += stats.traceSeconds;
     }
+    // The ray stage alone (surface samples, rays, hit rules, hemisphere rays): against bareEmbree's rays/s.
+    state.counters["trace rays/s"] = rays / traceSeconds;
     state.counters["texels/s"] = benchmark::Counter(texels, benchmark::Counter::kIsRate);
     state.counters["rays/s"] = benchmark::Counter(rays, benchmark::Counter::kIsRate);
     state.counters["rays"] = static_cast<double>(stats.rays + stats.occlusionRays);

@@ -701,6 +701,17 @@ void checkSettings(const Mesh& low, const BakeOptions& s) {
 
 }  // namespace
 
+// Hemisphere rays (any hit: ties do not matter) at least 8 times the closest-hit rays of a texel: building
+// the BVH on every thread then saves more than the tie rule costs the closest-hit rays. The bunny at 256^2
+// with 64 occlusion rays: BVH 57 -> ~30 ms on 2 cores.
+bool hemisphereRaysDominate(const BakeOptions& s) {
+    const std::size_t samples = s.sampleOffsets.empty() ? static_cast<std::size_t>(std::max(1, s.samples)) : s.sampleOffsets.size();
+    const std::size_t hemisphere = static_cast<std::size_t>(s.occlusionRays) +
+                                   (s.bentRays != s.occlusionRays ? static_cast<std::size_t>(s.bentRays) : 0) +
+                                   static_cast<std::size_t>(std::max(0, s.thicknessRays));
+    return hemisphere >= 8 * 2 * samples;
+}
+
 struct PreparedHigh::Impl {
     Mesh withNormals;  // used only when the input has no normals
     const Mesh* mesh = nullptr;
@@ -709,14 +720,14 @@ struct PreparedHigh::Impl {
     std::once_flag curvatureOnce;
 };
 
-PreparedHigh::PreparedHigh(const Mesh& high) : impl_(std::make_unique<Impl>()) {
+PreparedHigh::PreparedHigh(const Mesh& high, bool buildOnEveryThread) : impl_(std::make_unique<Impl>()) {
     impl_->mesh = &high;
     if (!high.hasNormals()) {
         impl_->withNormals = high;
         computeSmoothNormals(impl_->withNormals);
         impl_->mesh = &impl_->withNormals;
     }
-    impl_->scene = std::make_unique<RayScene>(*impl_->mesh);
+    impl_->scene = std::make_unique<RayScene>(*impl_->mesh, buildOnEveryThread ? RayScene::Layout::Parallel : RayScene::Layout::BySize);
 }
 
 PreparedHigh::~PreparedHigh() = default;
@@ -837,7 +848,7 @@ Maps bakeWith(const Mesh& lowIn, const BakeGroups* groupsIn, const Mesh* highIn,
         if (!groupsIn)
             group.run([&] {
                 const auto t0 = Clock::now();
-                owned = std::make_unique<PreparedHigh>(*highIn);
+                owned = std::make_unique<PreparedHigh>(*highIn, hemisphereRaysDominate(settings));
                 total.bvhSeconds = seconds(t0, Clock::now());
             });
         const auto t0 = Clock::now();

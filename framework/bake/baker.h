@@ -152,7 +152,9 @@ struct UvRaster;
 class PreparedHigh {
 public:
     // Keeps a reference to `high` (when it has normals): the mesh must outlive this object.
-    explicit PreparedHigh(const Mesh& high);
+    // buildOnEveryThread: the BVH of a small mesh too is built on every thread of the calling arena, with
+    // the tie rule (bake/ray_scene.h): for bakes that cast many more hemisphere rays than closest-hit ones.
+    explicit PreparedHigh(const Mesh& high, bool buildOnEveryThread = false);
     PreparedHigh(Mesh&&) = delete;
     ~PreparedHigh();
     PreparedHigh(const PreparedHigh&) = delete;

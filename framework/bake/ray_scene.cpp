@@ -166,11 +166,11 @@ RayScene::RayScene(const Mesh& mesh, Layout layout) : mesh_(mesh) {
     rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
     // Robust mode: rays through shared edges and vertices do not slip between triangles. From a million
     // triangles the compact BVH (leaves index the vertices: the 10.5M-triangle ring's bake peaks at 0.82 GB
-    // instead of 1.46 for the same CPU time; on the bunny its rays cost ~10 % more), built on every thread
-    // (TieBreakContext decides ties).
-    large_ = layout == Layout::Large || (layout == Layout::BySize && mesh.triangleCount() >= kLargeFromTriangles);
-    rtcSetSceneFlags(scene_, large_ ? RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_COMPACT | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION
-                                    : RTC_SCENE_FLAG_ROBUST);
+    // instead of 1.46 for the same CPU time; on the bunny its rays cost ~10 % more).
+    const bool large = layout == Layout::Large || (layout == Layout::BySize && mesh.triangleCount() >= kLargeFromTriangles);
+    tieRule_ = large || layout == Layout::Parallel;
+    rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST | (large ? RTC_SCENE_FLAG_COMPACT : RTC_SCENE_FLAG_NONE) |
+                                 (tieRule_ ? RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION : RTC_SCENE_FLAG_NONE));
     RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
     auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                                  3 * sizeof(float), mesh.vertexCount()));
@@ -188,8 +188,8 @@ RayScene::RayScene(const Mesh& mesh, Layout layout) : mesh_(mesh) {
     rtcCommitGeometry(geometry);
     rtcAttachGeometry(scene_, geometry);
     rtcReleaseGeometry(geometry);
-    if (large_) {
-        rtcCommitScene(scene_);
+    if (tieRule_) {
+        rtcCommitScene(scene_);  // on every thread of the caller's arena
     } else {
         // One thread: the BVH, and so which of two equidistant triangles a ray reports, is the same for
         // any thread count.
@@ -209,7 +209,7 @@ RayScene::~RayScene() { release(); }
 
 bool RayScene::intersect(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar, Hit* hit) const {
     if (!embreeCanTrace(origin, direction) || !(tnear >= 0.0f) || !(tnear <= tfar)) return false;
-    TieBreakContext ties(large_);
+    TieBreakContext ties(tieRule_);
     RTCRayHit rh{};
     setRayHit(rh, origin, direction, tnear, tfar);
     rtcIntersect1(scene_, &ties.context, &rh);
@@ -223,9 +223,9 @@ bool RayScene::intersect(const glm::vec3& origin, const glm::vec3& direction, fl
 void RayScene::intersect(const RayQuery* queries, std::size_t count, RayAnswer* answers, RayPacketMemory& memory,
                          int width) const {
     switch (width == 0 ? packetWidth_ : width) {
-    case 16: return intersectPackets<16>(scene_, large_, queries, count, answers, memory);
-    case 8: return intersectPackets<8>(scene_, large_, queries, count, answers, memory);
-    case 4: return intersectPackets<4>(scene_, large_, queries, count, answers, memory);
+    case 16: return intersectPackets<16>(scene_, tieRule_, queries, count, answers, memory);
+    case 8: return intersectPackets<8>(scene_, tieRule_, queries, count, answers, memory);
+    case 4: return intersectPackets<4>(scene_, tieRule_, queries, count, answers, memory);
     default:
         for (std::size_t i = 0; i < count; ++i) {
             Hit hit;

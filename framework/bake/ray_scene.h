@@ -59,11 +59,13 @@ std::string embreeDeviceConfig();
 
 class RayScene {
 public:
-    // What a ray reports never depends on the thread count: below a million triangles the BVH is built on
-    // one thread (a fixed layout decides ties); from a million on every thread, into Embree's compact
-    // layout, and of hits at one distance the lowest triangle index wins. Throws nm::Error when Embree fails.
-    // BySize: Large from a million triangles. Large on a small mesh: the same rules, for tests.
-    enum class Layout { BySize, Small, Large };
+    // What a ray reports never depends on the thread count: either the BVH is built on one thread (a fixed
+    // layout decides ties: Small), or on every thread and of hits at one distance the lowest triangle index
+    // wins (an Embree filter that costs closest-hit rays ~15 %): Parallel, and Large, which also takes
+    // Embree's compact layout (leaves index the vertices). BySize: Large from a million triangles, else
+    // Small. Parallel suits bakes whose any-hit hemisphere rays (no ties) outnumber the closest-hit ones.
+    // Throws nm::Error when Embree fails.
+    enum class Layout { BySize, Small, Parallel, Large };
     explicit RayScene(const Mesh& mesh, Layout layout = Layout::BySize);
     ~RayScene();
     RayScene(const RayScene&) = delete;
@@ -98,7 +100,7 @@ private:
     const Mesh& mesh_;
     float extent_ = 1.0f;
     int packetWidth_ = 1;
-    bool large_ = false;  // built on every thread, compact, ties by triangle index
+    bool tieRule_ = false;  // built on every thread, ties by triangle index
     std::string lastError_;
 };
 

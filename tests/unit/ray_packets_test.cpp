@@ -219,33 +219,36 @@ TEST(RayPackets, EquidistantTrianglesGoToTheLowestIndexWhateverTheBvh) {
         for (std::uint32_t corner : triangles[order[place]]) plane.indices.push_back(corner);
     }
     const std::size_t perCopy = triangles.size() / 2;
-    const nm::bake::RayScene scene(plane, nm::bake::RayScene::Layout::Large);
+    for (const auto layout : {nm::bake::RayScene::Layout::Large, nm::bake::RayScene::Layout::Parallel}) {
+        const nm::bake::RayScene scene(plane, layout);
+        SCOPED_TRACE(layout == nm::bake::RayScene::Layout::Large ? "compact layout" : "standard layout");
 
-    std::vector<nm::bake::RayQuery> queries;
-    for (int i = 0; i < 4096; ++i) {
-        // Inside a triangle, away from its edges, so each ray meets exactly the two copies.
-        const int qx = i % kQuads, qy = (i / kQuads) % kQuads;
-        const float fx = 0.2f + 0.6f * nm::bake::unitFloat(nm::bake::hash32(2 * i)), fy = 0.1f * fx;
-        const glm::vec3 origin((qx + fx) / kQuads, (qy + fy) / kQuads, 1.0f);
-        queries.push_back({origin, glm::vec3(0.0f, 0.0f, -1.0f), 2.0f});
-    }
-    std::size_t secondCopyWouldWin = 0;
-    for (int width : {1, 4, 8, 16}) {
-        nm::bake::RayPacketMemory memory;
-        std::vector<nm::bake::RayAnswer> answers(queries.size());
-        scene.intersect(queries.data(), queries.size(), answers.data(), memory, width);
-        for (std::size_t i = 0; i < queries.size(); ++i) {
-            ASSERT_NEAR(answers[i].t, 1.0f, 1e-6f) << "ray " << i;
-            const std::uint32_t original = order[answers[i].triangle];
-            const std::uint32_t twin = original < perCopy ? original + perCopy : original - perCopy;
-            EXPECT_EQ(answers[i].triangle, std::min(placeOf[original], placeOf[twin]))
-                << "ray " << i << " in " << width << "-lane packets";
-            if (placeOf[twin] < placeOf[original] || (placeOf[original] < placeOf[twin] && original >= perCopy))
-                ++secondCopyWouldWin;
+        std::vector<nm::bake::RayQuery> queries;
+        for (int i = 0; i < 4096; ++i) {
+            // Inside a triangle, away from its edges, so each ray meets exactly the two copies.
+            const int qx = i % kQuads, qy = (i / kQuads) % kQuads;
+            const float fx = 0.2f + 0.6f * nm::bake::unitFloat(nm::bake::hash32(2 * i)), fy = 0.1f * fx;
+            const glm::vec3 origin((qx + fx) / kQuads, (qy + fy) / kQuads, 1.0f);
+            queries.push_back({origin, glm::vec3(0.0f, 0.0f, -1.0f), 2.0f});
         }
-        nm::bake::RayScene::Hit hit;
-        ASSERT_TRUE(scene.intersect(queries[7].origin, queries[7].direction, 0.0f, 2.0f, &hit));
-        EXPECT_EQ(hit.triangle, answers[7].triangle);
+        std::size_t secondCopyWouldWin = 0;
+        for (int width : {1, 4, 8, 16}) {
+            nm::bake::RayPacketMemory memory;
+            std::vector<nm::bake::RayAnswer> answers(queries.size());
+            scene.intersect(queries.data(), queries.size(), answers.data(), memory, width);
+            for (std::size_t i = 0; i < queries.size(); ++i) {
+                ASSERT_NEAR(answers[i].t, 1.0f, 1e-6f) << "ray " << i;
+                const std::uint32_t original = order[answers[i].triangle];
+                const std::uint32_t twin = original < perCopy ? original + perCopy : original - perCopy;
+                EXPECT_EQ(answers[i].triangle, std::min(placeOf[original], placeOf[twin]))
+                    << "ray " << i << " in " << width << "-lane packets";
+                if (placeOf[twin] < placeOf[original] || (placeOf[original] < placeOf[twin] && original >= perCopy))
+                    ++secondCopyWouldWin;
+            }
+            nm::bake::RayScene::Hit hit;
+            ASSERT_TRUE(scene.intersect(queries[7].origin, queries[7].direction, 0.0f, 2.0f, &hit));
+            EXPECT_EQ(hit.triangle, answers[7].triangle);
+        }
+        EXPECT_GT(secondCopyWouldWin, 0u) << "the shuffle should put the second copy first for some pairs";
     }
-    EXPECT_GT(secondCopyWouldWin, 0u) << "the shuffle should put the second copy first for some pairs";
 }
