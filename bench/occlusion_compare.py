@@ -4,7 +4,8 @@
 #       with their 8 neighbours as well: island borders, gutters and misses of either tool left out
 #   rmse --mask MASK.npy REFERENCE.exr MAP.exr          RMSE of MAP against REFERENCE over the mask
 #   pictures --mask MASK.npy --out PREFIX NMKIT.exr CYCLES.exr
-#       PREFIX-side.png (nmkit | Cycles) and PREFIX-diff.png (Cycles - nmkit, x4, grey = 0, masked)
+#       PREFIX-side.png (nmkit | Cycles) and PREFIX-diff.png (Cycles - nmkit, x4, grey = 0, masked);
+#       prints rmse,mean difference,texels differing by over 0.03,mask texels
 #   equal-error TIMINGS.csv OUT.csv
 #       for each Cycles point the nmkit ray count of the same RMSE and its times (log-log interpolation
 #       between the two nmkit points around it, at the same size), and the speed ratios
@@ -98,8 +99,12 @@ def cmd_pictures(args):
     diff = np.where(mask, 0.5 + 4 * (cycles - nmkit), 0.0)
     write_png(f"{args.out}-diff.png", diff)
     d = (cycles - nmkit)[mask]
+    outliers = int((np.abs(d) > 0.03).sum())
     print(f"Cycles - nmkit over the mask: mean {d.mean():+.4f}, RMSE {math.sqrt(float(np.mean(d * d))):.4f}, "
-          f"p1 {np.percentile(d, 1):+.4f}, p99 {np.percentile(d, 99):+.4f}", file=sys.stderr)
+          f"p1 {np.percentile(d, 1):+.4f}, p99 {np.percentile(d, 99):+.4f}, {outliers} texels over 0.03",
+          file=sys.stderr)
+    # for the reference CSV: rmse_between,mean_cycles_minus_nmkit,texels_over_0.03,mask_texels
+    print(f"{math.sqrt(float(np.mean(d * d))):.6f},{d.mean():+.6f},{outliers},{int(mask.sum())}")
 
 
 def log_interp(x, x0, x1, y0, y1):

@@ -12,6 +12,12 @@
 #   docs/bench/occlusion_cycles_reference.csv     RMSE between the two tools' references
 # and pictures (WORK/pictures/SIZE-{side,diff}.png: the references side by side and their difference).
 # References are cached in WORK (default /tmp/occ-cycles; delete it after changing a setting below).
+# The mask: texels nmkit's reference baked with a hit (its --miss-map) whose 8 neighbours it baked too, and
+# that Cycles baked (alpha 1; margin 0) with their 8 neighbours as well: no island border, gutter or miss
+# of either tool counts (bunny: 28424 texels at 256², 532851 at 1024²). Cycles: extrusion 0.004, world AO
+# distance 100 (bench/occlusion_cycles.py says why; a bake is unchanged by 0.002 / 0.008 and by 1 / 100).
+# Time (2 shared cores, load ~3): references ~5.5 min once (Cycles 4096 samples 256² the most, then nmkit
+# 2048 rays 1024²), then ~2.5 min per --runs; --quick 20 s after its references (~1 min once).
 #   bash bench/occlusion_vs_cycles.sh [--runs N] [--quick] [--work DIR] [--out DIR] [--nmkit PATH]
 #                                     [--cycles-ref-1024 SAMPLES]
 # --quick: a smoke run: 256² only, 2 counts per tool, one run, references of 1024 rays / samples,
@@ -108,7 +114,7 @@ measure() {  # TOOL SIZE RAYS EXR
 csv="$out/occlusion_cycles.csv"
 refcsv="$out/occlusion_cycles_reference.csv"
 echo "tool,size,rays,whole_wall_s,whole_cpu_s,bake_s,rmse,rmse_vs_own_reference" >"$csv.tmp"
-echo "size,nmkit_rays,cycles_samples,rmse_between,mask_texels" >"$refcsv.tmp"
+echo "size,nmkit_rays,cycles_samples,rmse_between,mean_cycles_minus_nmkit,texels_over_0.03,mask_texels" >"$refcsv.tmp"
 start=$(date +%s)
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
 for size in $sizes; do
@@ -151,11 +157,11 @@ for size in $sizes; do
   done
   # The two tools' references (or Cycles' most sampled map) side by side, and their difference.
   cycles_best="${own:-$exr}"
-  between=$(compare rmse --mask "$mask" "$ref" "$cycles_best")
-  compare pictures --mask "$mask" --out "$work/pictures/$size" "$ref" "$cycles_best"
-  texels=$("$python" -c "import numpy; print(int(numpy.load('$mask').sum()))")
+  stats=$(compare pictures --mask "$mask" --out "$work/pictures/$size" "$ref" "$cycles_best")
   samples_best=$(basename "$cycles_best" .exr); samples_best=${samples_best##*-}
-  echo "$size,${nmkit_ref[$size]},$samples_best,$between,$texels" >>"$refcsv.tmp"
+  echo "$size,${nmkit_ref[$size]},$samples_best,$stats" >>"$refcsv.tmp"
+  between=${stats%%,*}
+  texels=${stats##*,}
   echo "$size²: nmkit ${nmkit_ref[$size]} rays vs Cycles $samples_best samples: RMSE $between over $texels texels" \
        "(pictures: $work/pictures/$size-{side,diff}.png)"
 done
