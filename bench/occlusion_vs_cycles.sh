@@ -16,12 +16,9 @@
 # that Cycles baked (alpha 1; margin 0) with their 8 neighbours as well: no island border, gutter or miss
 # of either tool counts (bunny: 28424 texels at 256², 532851 at 1024²). Cycles: extrusion 0.004, world AO
 # distance 100 (bench/occlusion_cycles.py says why; a bake is unchanged by 0.002 / 0.008 and by 1 / 100).
-# Time (2 shared cores, load ~3): references ~5.5 min once (Cycles 4096 samples 256² the most, then nmkit
-# 2048 rays 1024²), then ~2.5 min per --runs; --quick 20 s after its references (~1 min once).
-#   bash bench/occlusion_vs_cycles.sh [--runs N] [--quick] [--work DIR] [--out DIR] [--nmkit PATH]
-#                                     [--cycles-ref-1024 SAMPLES]
-# --quick: a smoke run: 256² only, 2 counts per tool, one run, references of 1024 rays / samples,
-# output in WORK/quick instead of docs/bench.
+# Time (2 shared cores, load ~3): references 5 min once (Cycles 4096 samples 256² 161 s, nmkit 2048 rays
+# 1024² 117 s, nmkit 4096 rays 256² 23 s), then ~3 min per --runs (default 3: ~14 min cold, ~9 min with
+# the references cached); --quick 20 s after its references (~1 min once).
 set -euo pipefail
 shopt -s inherit_errexit
 root=$(cd "$(dirname "$0")/.." && pwd)
