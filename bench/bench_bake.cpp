@@ -82,6 +82,7 @@ void bakeCase(benchmark::State& state, const char* low, const char* high, int si
 // All cores, like the baker.
 struct BareRays {
     std::vector<glm::vec3> origin, direction;
+    std::vector<glm::ivec2> texel;
 };
 
 BareRays normalRays(const nm::Mesh& low, int size) {
@@ -93,6 +94,8 @@ BareRays normalRays(const nm::Mesh& low, int size) {
         const glm::vec3 b = o.barycentrics;
         rays.origin.push_back(b.x * low.positions[i[0]] + b.y * low.positions[i[1]] + b.z * low.positions[i[2]]);
         rays.direction.push_back(glm::normalize(b.x * low.normals[i[0]] + b.y * low.normals[i[1]] + b.z * low.normals[i[2]]));
+        const std::size_t k = static_cast<std::size_t>(&o - raster.owners.data());
+        rays.texel.emplace_back(static_cast<int>(k % static_cast<std::size_t>(size)), static_cast<int>(k / static_cast<std::size_t>(size)));
     }
     return rays;
 }
@@ -100,7 +103,7 @@ BareRays normalRays(const nm::Mesh& low, int size) {
 // Closest hits of every ray, in packets of this CPU's native width (the baker's batch call, nothing else).
 // width 0: the native one; 16 on a CPU without AVX-512 is Embree's emulated (split) packet.
 void traceAll(const nm::bake::RayScene& scene, const BareRays& rays, float sign, const std::vector<float>& tfar,
-              std::vector<float>& t, std::vector<std::uint32_t>& prim, int width = 0) {
+              std::vector<float>& t, std::vector<std::uint32_t>& prim, std::vector<glm::vec2>* uv = nullptr, int width = 0) {
     const std::size_t n = rays.origin.size();
     std::vector<nm::bake::RayQuery> queries(n);
     for (std::size_t k = 0; k < n; ++k)
@@ -117,9 +120,11 @@ void traceAll(const nm::bake::RayScene& scene, const BareRays& rays, float sign,
     });
     t.resize(n);
     prim.resize(n);
+    if (uv) uv->resize(n);
     for (std::size_t k = 0; k < n; ++k) {
         t[k] = answers[k].t;
         prim[k] = answers[k].triangle;
+        if (uv) (*uv)[k] = {answers[k].u, answers[k].v};
     }
 }
 
@@ -135,26 +140,42 @@ void bareEmbree(benchmark::State& state, const char* low, const char* high, int 
         return;
     }
     const nm::bake::FlushToZeroScope flushToZero;
-    const nm::bake::RayScene scene(m.high);
+    const nm::bake::RayScene scene(m.high, occlusionRays > 0 ? nm::bake::RayScene::Layout::Parallel : nm::bake::RayScene::Layout::BySize);  // as the baker builds it
     const BareRays rays = normalRays(m.low, size);
     std::vector<float> tf, tb;
     std::vector<std::uint32_t> pf, pb;
+    std::vector<glm::vec2> uf, ub;
     // Hemisphere rays from the chosen hit points, prepared outside the timing.
     std::vector<RTCRay> hemisphere;
     if (occlusionRays > 0) {
-        traceAll(scene, rays, 1.0f, {}, tf, pf);
-        traceAll(scene, rays, -1.0f, tf, tb, pb);
-        const std::vector<glm::vec2> points = nm::bake::hammersley(occlusionRays);
-        hemisphere.reserve(rays.origin.size() * points.size());
+        traceAll(scene, rays, 1.0f, {}, tf, pf, &uf);
+        traceAll(scene, rays, -1.0f, tf, tb, pb, &ub);
+        // The baker's own hemisphere rays: from the closer hit (the closest rule), nudged off it along
+        // its face normal, around its interpolated normal, the texel's rotation of the same point set.
+        const nm::bake::HemispherePattern pattern(nm::bake::hammersley(occlusionRays));
+        std::vector<float> lx(pattern.size()), ly(pattern.size()), lz(pattern.size());
+        hemisphere.reserve(rays.origin.size() * pattern.size());
+        const nm::Mesh& h = scene.mesh();
         for (std::size_t i = 0; i < rays.origin.size(); ++i) {
-            const float t = tb[i] < tf[i] ? -tb[i] : (tf[i] < INFINITY ? tf[i] : 0.0f);
-            const glm::vec3 o = rays.origin[i] + t * rays.direction[i] + 1e-5f * rays.direction[i];
+            const bool front = !(tb[i] < tf[i]);
+            const float t = front ? tf[i] : tb[i];
+            if (!(t < INFINITY)) continue;  // a miss: the baker starts from the surface point; left out here
+            const std::uint32_t* tri = &h.indices[3 * static_cast<std::size_t>(front ? pf[i] : pb[i])];
+            const glm::vec3 b(1.0f - (front ? uf[i] : ub[i]).x - (front ? uf[i] : ub[i]).y, (front ? uf[i] : ub[i]).x, (front ? uf[i] : ub[i]).y);
+            const glm::vec3 p = rays.origin[i] + (front ? t : -t) * rays.direction[i];
+            glm::vec3 geometric = glm::normalize(glm::cross(h.positions[tri[1]] - h.positions[tri[0]], h.positions[tri[2]] - h.positions[tri[0]]));
+            const glm::vec3 n = glm::normalize(b.x * h.normals[tri[0]] + b.y * h.normals[tri[1]] + b.z * h.normals[tri[2]]);
+            if (glm::dot(geometric, n) < 0.0f) geometric = -geometric;
+            const float eps = 4e-6f * (std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}) + t) + 1e-9f * scene.extent();
+            const glm::vec3 o = p + eps * geometric;
             glm::vec3 tx, ty;
-            nm::bake::orthonormalBasis(rays.direction[i], tx, ty);
-            const float s1 = nm::bake::unitFloat(nm::bake::hash32(static_cast<std::uint32_t>(i)));
-            for (const glm::vec2& p : points) {
-                const glm::vec3 l = nm::bake::cosineHemisphere(nm::bake::rotate01(p.x, s1), p.y);
-                const glm::vec3 d = l.x * tx + l.y * ty + l.z * rays.direction[i];
+            nm::bake::orthonormalBasis(n, tx, ty);
+            const auto [x, y] = rays.texel[i];
+            pattern.locals(nm::bake::HemispherePattern::rotation(nm::bake::unitFloat(nm::bake::hashTexel(x, y, 0x243F6A88U)),
+                                                                 nm::bake::unitFloat(nm::bake::hashTexel(x, y, 0x243F6A88U ^ 0x5bd1e995U))),
+                           lx.data(), ly.data(), lz.data());
+            for (std::size_t k = 0; k < pattern.size(); ++k) {
+                const glm::vec3 d = lx[k] * tx + ly[k] * ty + lz[k] * n;
                 RTCRay r{};
                 r.org_x = o.x;
                 r.org_y = o.y;
@@ -162,7 +183,7 @@ void bareEmbree(benchmark::State& state, const char* low, const char* high, int 
                 r.dir_x = d.x;
                 r.dir_y = d.y;
                 r.dir_z = d.z;
-                r.tnear = 1e-5f;
+                r.tnear = eps;
                 r.tfar = INFINITY;
                 r.mask = 0xFFFFFFFFu;
                 hemisphere.push_back(r);
@@ -173,8 +194,8 @@ void bareEmbree(benchmark::State& state, const char* low, const char* high, int 
     double count = 0;
     for (auto _ : state) {
         if (occlusionRays == 0) {
-            traceAll(scene, rays, 1.0f, {}, tf, pf, width);
-            traceAll(scene, rays, -1.0f, tf, tb, pb, width);
+            traceAll(scene, rays, 1.0f, {}, tf, pf, nullptr, width);
+            traceAll(scene, rays, -1.0f, tf, tb, pb, nullptr, width);
             state.counters["lanes"] = width ? width : scene.packetWidth();
             count += 2.0 * static_cast<double>(rays.origin.size());
         } else {
@@ -185,6 +206,7 @@ void bareEmbree(benchmark::State& state, const char* low, const char* high, int 
             rtcInitIntersectContext(&context);
             context.flags = mode == Hemisphere::CoherentStream ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
             const std::size_t per = static_cast<std::size_t>(occlusionRays), texels = work.size() / per;
+            state.counters["texels"] = static_cast<double>(texels);
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, texels, 64), [&](const tbb::blocked_range<std::size_t>& r) {
                 const nm::bake::FlushToZeroScope flushToZero;
                 RTCIntersectContext ctx = context;
