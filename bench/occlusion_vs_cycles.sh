@@ -73,11 +73,15 @@ fi
 mkdir -p "$work/ref" "$work/maps" "$work/pictures" "$out"
 
 # A bake's command line (into the array cmd) and where its JSON line goes.
-nmkit_command() {  # SIZE RAYS EXR [extra options]
-  local size=$1 rays=$2 exr=$3
+# nmkit's timed maps are 16-bit PNGs (steps of 1/65535, and what a user writes: an .exr output would load
+# OpenImageIO, ~0.4 s of the process); the references, untimed, are EXRs.
+nmkit_command() {  # SIZE RAYS MAP [extra options]
+  local size=$1 rays=$2 map=$3
   shift 3
-  cmd=("$nmkit" bake "$low" "$high" -o "${exr%.exr}_n.png" --size "$size" --space object --occlusion "$rays"
-       --occlusion-out "$exr" --json --threads "$threads" "$@")
+  cmd=("$nmkit" bake "$low" "$high" -o "${map%.*}_n.png" --size "$size" --space object --occlusion "$rays"
+       --occlusion-out "$map" --json --threads "$threads" "$@")
+  [[ $map == *.png ]] && cmd+=(--16bit)
+  return 0
 }
 cycles_command() {  # SIZE SAMPLES EXR
   cmd=(blender -b --factory-startup --python-exit-code 1 --python "$root/bench/occlusion_cycles.py" --
@@ -132,7 +136,7 @@ for size in $sizes; do
   fi
   rows=()
   for rays in ${nmkit_rays[$size]}; do
-    exr="$work/maps/nmkit-$size-$rays.exr"
+    exr="$work/maps/nmkit-$size-$rays.png"
     rows+=("nmkit $rays $exr $(measure nmkit "$size" "$rays" "$exr")")
     echo "nmkit $size² $rays rays: ${rows[-1]#* * * }"
   done
