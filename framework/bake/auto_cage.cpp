@@ -5,15 +5,14 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <unordered_map>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include "bake/ray_scene.h"
-#include "core/bit_key.h"
 #include "core/error.h"
+#include "geometry/normals.h"
 
 namespace nm::bake {
 
@@ -136,17 +135,10 @@ Mesh makeAutoCage(const Mesh& low, const RayScene& high, const AutoCageOptions& 
     const std::size_t n = low.vertexCount();
 
     // Vertices at one position (bit for bit) move together: the cage stays closed across split vertices.
-    std::unordered_map<BitKey<3>, std::uint32_t, BitKeyHash> groups;
-    std::vector<std::uint32_t> groupOf(n), firstOf;
-    for (std::size_t v = 0; v < n; ++v) {
-        const glm::vec3 p = low.positions[v] + glm::vec3(0.0f);  // -0 and +0 are one position
-        BitKey<3> key;
-        key.set(0, &p.x, 3);
-        const auto [it, added] = groups.try_emplace(key, static_cast<std::uint32_t>(groups.size()));
-        if (added) firstOf.push_back(static_cast<std::uint32_t>(v));
-        groupOf[v] = it->second;
-    }
-    const std::size_t g = firstOf.size();
+    std::vector<std::uint32_t> groupOf, firstOf;
+    const std::size_t g = groupByPosition(low.positions, groupOf);
+    firstOf.assign(g, 0);
+    for (std::size_t v = n; v-- > 0;) firstOf[groupOf[v]] = static_cast<std::uint32_t>(v);
 
     // Angle-weighted face normals: independent of how a flat face is triangulated (a box corner gets the
     // diagonal whatever its faces' diagonals), and the mean of the split normals at a hard edge.

@@ -251,3 +251,20 @@ TEST(SmoothNormals, DegenerateTrianglesGiveTheFallback) {
     nm::computeSmoothNormals(m);
     for (const glm::vec3& n : m.normals) EXPECT_EQ(n, glm::vec3(0, 0, 1));
 }
+
+// Numbers in order of first appearance, -0 equal to +0, every repeat found: a 200 x 200 grid listed twice
+// (the second time shuffled) fills the table to 40 % with many probe chains.
+TEST(SmoothNormals, GroupByPositionNumbersEachPositionOnceInOrder) {
+    std::vector<glm::vec3> positions;
+    for (int y = 0; y < 200; ++y)
+        for (int x = 0; x < 200; ++x) positions.emplace_back(x * 0.01f, y * 0.01f, 0.0f);
+    const std::size_t distinct = positions.size();
+    for (std::size_t k = 0; k < distinct; ++k) positions.push_back(positions[(k * 7919) % distinct]);
+    positions.push_back({-0.0f, 0.0f, -0.0f});  // the first grid point, with negative zeros
+    std::vector<std::uint32_t> groupOf;
+    ASSERT_EQ(nm::groupByPosition(positions, groupOf), distinct);
+    ASSERT_EQ(groupOf.size(), positions.size());
+    for (std::size_t v = 0; v < distinct; ++v) EXPECT_EQ(groupOf[v], v);
+    for (std::size_t k = 0; k < distinct; ++k) EXPECT_EQ(groupOf[distinct + k], (k * 7919) % distinct);
+    EXPECT_EQ(groupOf.back(), 0u);
+}
