@@ -619,14 +619,17 @@ private:
         const HemispherePattern::Rotation rotation =
             HemispherePattern::rotation(unitFloat(hashTexel(x, y, 0x13198A2EU)), unitFloat(hashTexel(x, y, 0x03707344U)));
         prepareRayStarts(texel, true, high_.extent());  // just inside, off the surface it starts on
-        const std::size_t s = starts_.size();
-        thicknessRays_.resize(thicknessPattern_.size());
+        const std::size_t s = starts_.size(), n = thicknessPattern_.size();
+        thicknessRays_.resize(n);
+        localDirections_.resize(3 * n);
+        float *lx = localDirections_.data(), *ly = lx + n, *lz = ly + n;
+        thicknessPattern_.locals(rotation, lx, ly, lz);
         std::size_t cast = 0;
-        for (std::size_t k = 0; k < thicknessPattern_.size(); ++k) {
+        for (std::size_t k = 0; k < n; ++k) {
             const RayStart& start = starts_[s == 1 ? 0 : k % s];
             if (!start.ok) continue;
-            setRayHit(thicknessRays_[cast++], start.origin, direction(start, thicknessPattern_.local(k, rotation)), start.tnear,
-                      cap, static_cast<unsigned>(k));
+            setRayHit(thicknessRays_[cast++], start.origin, direction(start, glm::vec3(lx[k], ly[k], lz[k])), start.tnear, cap,
+                      static_cast<unsigned>(k));
         }
         if (cast == 0) return 1.0f;
         RTCIntersectContext context;
@@ -701,9 +704,13 @@ void checkSettings(const Mesh& low, const BakeOptions& s) {
 
 }  // namespace
 
+namespace {
+
 // Hemisphere rays (any hit: ties do not matter) at least 8 times the closest-hit rays of a texel: building
 // the BVH on every thread then saves more than the tie rule costs the closest-hit rays. The bunny at 256^2
-// with 64 occlusion rays: BVH 57 -> ~30 ms on 2 cores.
+// with 64 occlusion rays: BVH 57 -> ~30 ms on 2 cores. Of two equidistant triangles (a ray through a shared
+// edge) such a bake reports the lower index, a one-thread BVH the one its layout meets first: the same
+// normal on smooth meshes up to rounding, the other face's on split ones.
 bool hemisphereRaysDominate(const BakeOptions& s) {
     const std::size_t samples = s.sampleOffsets.empty() ? static_cast<std::size_t>(std::max(1, s.samples)) : s.sampleOffsets.size();
     const std::size_t hemisphere = static_cast<std::size_t>(s.occlusionRays) +
@@ -711,6 +718,8 @@ bool hemisphereRaysDominate(const BakeOptions& s) {
                                    static_cast<std::size_t>(std::max(0, s.thicknessRays));
     return hemisphere >= 8 * 2 * samples;
 }
+
+}  // namespace
 
 struct PreparedHigh::Impl {
     Mesh withNormals;  // used only when the input has no normals
@@ -837,7 +846,8 @@ Maps bakeWith(const Mesh& lowIn, const BakeGroups* groupsIn, const Mesh* highIn,
 
     Maps maps = emptyMaps(settings, settings.width, settings.height);
 
-    // The BVH builds on one thread (deterministic layout) while the other cores rasterise the uvs.
+    // The BVH builds (on one thread, or on every thread with the tie rule: RayScene::Layout) while the uvs
+    // rasterise.
     std::unique_ptr<PreparedHigh> owned;
     UvRaster raster;
     using Clock = std::chrono::steady_clock;

@@ -25,26 +25,48 @@ HemispherePattern::HemispherePattern(const std::vector<glm::vec2>& points) {
 }
 
 void HemispherePattern::locals(const Rotation& r, float* x, float* y, float* z) const {
-    // SSE2 (every x86-64 CPU) by hand: the compiler keeps scalar sqrt calls for errno's sake.
-    const std::size_t n = radial_.size(), blocks = n / 4 * 4;
+    // SSE2 (every x86-64 CPU) by hand: the compiler keeps scalar sqrt calls for errno's sake. The last
+    // one to three go through the same lanes (padded), so every direction is computed alike.
+    const std::size_t n = radial_.size();
     const __m128 one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps(), shift = _mm_set1_ps(r.shift1);
     const __m128 c = _mm_set1_ps(r.cosine), sn = _mm_set1_ps(r.sine);
-    for (std::size_t k = 0; k < blocks; k += 4) {
+    for (std::size_t k = 0; k < n; k += 4) {
+        alignas(16) float in[3][4] = {}, out[3][4];
+        const float *radial = &radial_[k], *azx = &azimuthCos_[k], *azy = &azimuthSin_[k];
+        const bool whole = k + 4 <= n;
+        if (!whole) {
+            for (std::size_t j = 0; k + j < n; ++j) {
+                in[0][j] = radial_[k + j];
+                in[1][j] = azimuthCos_[k + j];
+                in[2][j] = azimuthSin_[k + j];
+            }
+            radial = in[0];
+            azx = in[1];
+            azy = in[2];
+        }
         // rotate01: u + shift, less 1 from 1 up, and 0 for what still rounds to 1.
-        __m128 u1 = _mm_add_ps(_mm_loadu_ps(&radial_[k]), shift);
+        __m128 u1 = _mm_add_ps(_mm_loadu_ps(radial), shift);
         u1 = _mm_sub_ps(u1, _mm_and_ps(_mm_cmpge_ps(u1, one), one));
         u1 = _mm_and_ps(u1, _mm_cmplt_ps(u1, one));
         const __m128 radius = _mm_sqrt_ps(u1);
-        const __m128 ax = _mm_loadu_ps(&azimuthCos_[k]), ay = _mm_loadu_ps(&azimuthSin_[k]);
-        _mm_storeu_ps(x + k, _mm_mul_ps(radius, _mm_sub_ps(_mm_mul_ps(ax, c), _mm_mul_ps(ay, sn))));
-        _mm_storeu_ps(y + k, _mm_mul_ps(radius, _mm_add_ps(_mm_mul_ps(ay, c), _mm_mul_ps(ax, sn))));
-        _mm_storeu_ps(z + k, _mm_sqrt_ps(_mm_max_ps(_mm_sub_ps(one, u1), zero)));
-    }
-    for (std::size_t k = blocks; k < n; ++k) {
-        const glm::vec3 d = local(k, r);
-        x[k] = d.x;
-        y[k] = d.y;
-        z[k] = d.z;
+        const __m128 ax = _mm_loadu_ps(azx), ay = _mm_loadu_ps(azy);
+        const __m128 lx = _mm_mul_ps(radius, _mm_sub_ps(_mm_mul_ps(ax, c), _mm_mul_ps(ay, sn)));
+        const __m128 ly = _mm_mul_ps(radius, _mm_add_ps(_mm_mul_ps(ay, c), _mm_mul_ps(ax, sn)));
+        const __m128 lz = _mm_sqrt_ps(_mm_max_ps(_mm_sub_ps(one, u1), zero));
+        if (whole) {
+            _mm_storeu_ps(x + k, lx);
+            _mm_storeu_ps(y + k, ly);
+            _mm_storeu_ps(z + k, lz);
+            continue;
+        }
+        _mm_store_ps(out[0], lx);
+        _mm_store_ps(out[1], ly);
+        _mm_store_ps(out[2], lz);
+        for (std::size_t j = 0; k + j < n; ++j) {
+            x[k + j] = out[0][j];
+            y[k + j] = out[1][j];
+            z[k + j] = out[2][j];
+        }
     }
 }
 

@@ -74,7 +74,8 @@ public:
         return {radius * (ax * r.cosine - ay * r.sine), radius * (ay * r.cosine + ax * r.sine), std::sqrt(1.0f - u1)};
     }
 
-    // local(k, r) for every k, into three arrays of size(): one pass the compiler vectorises.
+    // local(k, r) for every k, into three arrays of size(), four at a time (what the baker traces; local() is
+    // its definition, equal to it as long as the compiler does not fuse multiplies and adds).
     void locals(const Rotation& r, float* x, float* y, float* z) const;
 
 private:

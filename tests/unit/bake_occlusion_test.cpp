@@ -144,9 +144,9 @@ TEST(HemispherePattern, EqualsTheTrigonometricFormulaForEveryRotation) {
         pattern.locals(rotation, x.data(), y.data(), z.data());
         for (std::size_t k = 0; k < points.size(); ++k) {
             const glm::vec3 fast = pattern.local(k, rotation);
-            EXPECT_FLOAT_EQ(x[k], fast.x);
-            EXPECT_FLOAT_EQ(y[k], fast.y);
-            EXPECT_FLOAT_EQ(z[k], fast.z);
+            EXPECT_EQ(x[k], fast.x);  // bit for bit: the traced directions are local()'s
+            EXPECT_EQ(y[k], fast.y);
+            EXPECT_EQ(z[k], fast.z);
             const glm::vec3 exact = nm::bake::cosineHemisphere(nm::bake::rotate01(points[k].x, shift1),
                                                                nm::bake::rotate01(points[k].y, shift2));
             worst = std::max(worst, double(glm::length(fast - exact)));
@@ -160,4 +160,33 @@ TEST(HemispherePattern, EqualsTheTrigonometricFormulaForEveryRotation) {
         EXPECT_NEAR(mean.y, 0.0, 1e-2) << "texel " << texel;
     }
     EXPECT_LT(worst, 2e-6);
+}
+
+// The four-lane path against local() bit for bit for every tail length (sets of 4m + 0..3), including a
+// radial value whose shifted sum rounds to exactly 1.0f: rotate01 makes it 0, so the direction is +Z.
+TEST(HemispherePattern, FourLanesEqualTheDefinitionForEveryTailAndTheRoundingEdge) {
+    const float justBelowOne = std::nextafter(1.0f, 0.0f);  // 1 - 2^-24
+    const float shift1 = std::ldexp(1.0f, -25);               // the sum is 1 - 2^-25: rounds (to even) to 1
+    ASSERT_EQ(justBelowOne + shift1, 1.0f);
+    for (std::size_t count : {1u, 2u, 3u, 4u, 5u, 6u, 7u, 8u, 9u}) {
+        std::vector<glm::vec2> points = nm::bake::hammersley(static_cast<int>(count));
+        points.back().x = justBelowOne;  // the last lane: in the tail unless count is a multiple of 4
+        const nm::bake::HemispherePattern pattern(points);
+        for (const float shift : {shift1, 0.0f, 0.37f, std::nextafter(1.0f, 0.0f)}) {
+            const auto rotation = nm::bake::HemispherePattern::rotation(shift, 0.61f);
+            std::vector<float> x(count, -9.0f), y(count, -9.0f), z(count, -9.0f);
+            pattern.locals(rotation, x.data(), y.data(), z.data());
+            for (std::size_t k = 0; k < count; ++k) {
+                const glm::vec3 d = pattern.local(k, rotation);
+                EXPECT_EQ(x[k], d.x) << count << " points, shift " << shift << ", k " << k;
+                EXPECT_EQ(y[k], d.y) << count << " points, shift " << shift << ", k " << k;
+                EXPECT_EQ(z[k], d.z) << count << " points, shift " << shift << ", k " << k;
+                EXPECT_GT(z[k], 0.0f);
+            }
+            if (shift == shift1) {
+                EXPECT_EQ(z[count - 1], 1.0f) << "u1 + shift rounds to 1: rotate01 gives 0, the direction is +Z";
+                EXPECT_EQ(x[count - 1], 0.0f);
+            }
+        }
+    }
 }
