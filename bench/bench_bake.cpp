@@ -1,7 +1,8 @@
 // Baking speed: texels/s and rays/s of whole bakes (BVH build, uv raster, rays, dilation), and the bare
 // Embree rate for the same rays (the limit). Run build/bin/bench_bake; the README of the issue quotes
 // ATI NormalMapper 3.2 (bunny 1024^2 object space 4.4 s; 256^2 with 261 occlusion rays 80 s) and
-// Blender 3.4 Cycles (1024^2 object space 1.05 s; 1024^2 occlusion at 64 samples 14 s) on 2 cores.
+// Blender 3.4 Cycles (1024^2 object space 1.05 s; 1024^2 occlusion at 64 samples 23.7 s, its bake call alone:
+// bench/occlusion_vs_cycles.sh) on 2 cores.
 #include <cstring>
 #include <filesystem>
 #include <map>
