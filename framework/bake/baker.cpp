@@ -455,26 +455,34 @@ private:
         return local.x * start.tangent + local.y * start.bitangent + local.z * start.normal;
     }
 
-    // Fraction of cosine-weighted hemisphere rays that escape, and the sum of the escaping directions
-    // (when bentSum is given). Ray k starts from sample k % samples of the texel.
-    float hemisphere(std::size_t texel, const HemispherePattern& pattern, std::uint32_t salt, glm::vec3* bentSum,
-                     Stats& stats) {
-        const auto [x, y] = texels_[texel];
-        const HemispherePattern::Rotation rotation =
-            HemispherePattern::rotation(unitFloat(hashTexel(x, y, salt)), unitFloat(hashTexel(x, y, salt ^ 0x5bd1e995U)));
-        prepareRayStarts(texel, false, occluders_.extent());
+    // The texel's rays of `pattern` under `rotation`, ray k from sample k % samples: emit(start, direction, k)
+    // for each one whose start Embree can trace from.
+    template <typename Emit> void hemisphereRays(std::size_t texel, const HemispherePattern& pattern,
+                                                 const HemispherePattern::Rotation& rotation, bool inward, float sceneExtent,
+                                                 Emit&& emit) {
+        prepareRayStarts(texel, inward, sceneExtent);
         const std::size_t s = starts_.size(), n = pattern.size();
-        occlusionRays_.resize(n);
         localDirections_.resize(3 * n);
         float *lx = localDirections_.data(), *ly = lx + n, *lz = ly + n;
         pattern.locals(rotation, lx, ly, lz);
-        std::size_t cast = 0;
         for (std::size_t k = 0; k < n; ++k) {
             const RayStart& start = starts_[s == 1 ? 0 : k % s];
-            if (!start.ok) continue;
-            setRay(occlusionRays_[cast++], start.origin, direction(start, glm::vec3(lx[k], ly[k], lz[k])), start.tnear, kInf,
-                   static_cast<unsigned>(k));
+            if (start.ok) emit(start, direction(start, glm::vec3(lx[k], ly[k], lz[k])), static_cast<unsigned>(k));
         }
+    }
+
+    // Fraction of cosine-weighted hemisphere rays that escape, and the sum of the escaping directions
+    // (when bentSum is given). Ray k starts from sample k % samples of the texel.
+    float hemisphere(std::size_t texel, const HemispherePattern& pattern, std::uint32_t salt, glm::vec3* bentSum, Stats& stats) {
+        const auto [x, y] = texels_[texel];
+        const HemispherePattern::Rotation rotation =
+            HemispherePattern::rotation(unitFloat(hashTexel(x, y, salt)), unitFloat(hashTexel(x, y, salt ^ 0x5bd1e995U)));
+        occlusionRays_.resize(pattern.size());
+        std::size_t cast = 0;
+        hemisphereRays(texel, pattern, rotation, false, occluders_.extent(),
+                       [&](const RayStart& start, const glm::vec3& dir, unsigned k) {
+                           setRay(occlusionRays_[cast++], start.origin, dir, start.tnear, kInf, k);
+                       });
         if (cast == 0) return 1.0f;
         RTCIntersectContext context;
         rtcInitIntersectContext(&context);
@@ -618,19 +626,13 @@ private:
         const auto [x, y] = texels_[texel];
         const HemispherePattern::Rotation rotation =
             HemispherePattern::rotation(unitFloat(hashTexel(x, y, 0x13198A2EU)), unitFloat(hashTexel(x, y, 0x03707344U)));
-        prepareRayStarts(texel, true, high_.extent());  // just inside, off the surface it starts on
-        const std::size_t s = starts_.size(), n = thicknessPattern_.size();
-        thicknessRays_.resize(n);
-        localDirections_.resize(3 * n);
-        float *lx = localDirections_.data(), *ly = lx + n, *lz = ly + n;
-        thicknessPattern_.locals(rotation, lx, ly, lz);
+        thicknessRays_.resize(thicknessPattern_.size());
         std::size_t cast = 0;
-        for (std::size_t k = 0; k < n; ++k) {
-            const RayStart& start = starts_[s == 1 ? 0 : k % s];
-            if (!start.ok) continue;
-            setRayHit(thicknessRays_[cast++], start.origin, direction(start, glm::vec3(lx[k], ly[k], lz[k])), start.tnear, cap,
-                      static_cast<unsigned>(k));
-        }
+        // Inward: just inside, off the surface it starts on.
+        hemisphereRays(texel, thicknessPattern_, rotation, true, high_.extent(),
+                       [&](const RayStart& start, const glm::vec3& dir, unsigned k) {
+                           setRayHit(thicknessRays_[cast++], start.origin, dir, start.tnear, cap, k);
+                       });
         if (cast == 0) return 1.0f;
         RTCIntersectContext context;
         rtcInitIntersectContext(&context);
